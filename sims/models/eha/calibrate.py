@@ -41,10 +41,18 @@ RUN_NAMES = ("eha_1_4", "eha_3_3", "eha_5_2")
 FIT_RUN = "eha_3_3"
 DEFAULT_OUT = Path(__file__).with_name("calibrated.json")
 
-# Baseline parameters fitted as value = start exp(x), x in [-lo, hi] (log scale: all positive, orders uncertain).
-BASELINE = ("motor_speed_per_cmd_rad_s", "motor_time_constant_s", "motor_droop_rad_s_pa", "pump_internal_leakage_m3_s_pa",
-            "viscous_friction_n_s_m", "load_stiffness_n_m", "bulk_modulus_pa")
-LOG_BOUND = 3.0
+# Baseline parameters fitted as value = start exp(x), |x| <= bound (log scale: all positive, orders uncertain);
+# the start is the parameter table's default (its estimate), the bound how far the data may move it.
+BASELINE = {
+    "motor_speed_per_cmd_rad_s": 1.0,      # within e^1 of the ramp-flow estimate
+    "motor_time_constant_s": 1.5,
+    "motor_droop_rad_s_pa": 3.0,
+    "pump_internal_leakage_m3_s_pa": 3.0,
+    "viscous_friction_n_s_m": 2.0,
+    "load_stiffness_n_m": 2.0,
+    "bulk_modulus_pa": 1.0,                # 7e7-5e8 Pa: oil with rubber hoses (Watton 2009, ch. 2: hoses cut beta by 2-10x)
+    "makeup_conductance_m3_s_pa": 2.0,
+}
 # effect -> {parameter: (start, unit, lo, hi)}: value = start + unit x, within the table's range.
 CANDIDATES = {
     "coulomb_friction": {"friction_coulomb_n": (0.0, 200.0, 0.0, 4000.0)},
@@ -53,6 +61,8 @@ CANDIDATES = {
     "internal_leakage": {"piston_leakage_m3_s_pa": (0.0, 1e-12, 0.0, 5e-11)},
     "transport_delay": {"command_delay_s": (0.0, 0.01, 0.0, 0.3)},
     "decalibration": {"sensor_offset_m": (0.0, 1e-4, -2e-3, 2e-3)},
+    "load_circuit_air": {"load_gas_volume_m3": (0.0, 5e-7, 0.0, 2e-5)},
+    "load_circuit_leakage": {"load_leakage_m3_s_pa": (0.0, 2e-15, 0.0, 1e-12)},
 }
 WHAT = {"spool_deadband": "motor/pump dead band (no rotation below a command level): the pump-controlled form of a spool deadband"}
 
@@ -142,7 +152,7 @@ class Problem:
 
 def _knobs(effects: list[str]) -> list[tuple]:
     """(parameter, kind, start, unit, lo, hi) of the baseline plus the effects' parameters."""
-    out = [(n, "log", TABLE.by_name[n].default, 1.0, -LOG_BOUND, LOG_BOUND) for n in BASELINE]
+    out = [(n, "log", TABLE.by_name[n].default, 1.0, -bound, bound) for n, bound in BASELINE.items()]
     for e in effects:
         for n, (start, unit, lo, hi) in CANDIDATES[e].items():
             out.append((n, "lin", start, unit, (lo - start) / unit, (hi - start) / unit))

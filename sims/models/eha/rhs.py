@@ -44,6 +44,7 @@ IX = TABLE.index
 N_PARAMS = len(TABLE)
 STATE_NAMES = ("motor_speed_rad_s", "p1_pa", "p2_pa", "position_m", "velocity_m_s", "load_force_n")
 N_STATES = len(STATE_NAMES)
+ATMOSPHERE_PA = 1.01325e5  # absolute pressure of the load circuit's gas when unloaded (gauge 0)
 
 DERIVED_NAMES = ("inv_motor_tau", "pump_flow_per_rad", "inv_mass", "inv_stribeck", "inv_smoothing", "inv_pilot",
                  "inv_ramp_friction", "inv_ramp_leakage", "inv_ramp_decal")
@@ -151,6 +152,16 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     floor = p(IX.cavitation_pressure_pa)
     cav1, dcav1 = cavitation_floor_rate(p1, floor, p(IX.cavitation_rate_1_s))
     cav2, dcav2 = cavitation_floor_rate(p2, floor, p(IX.cavitation_rate_1_s))
+    # Pump inlet starvation: when the line the pump draws from is at its vapour floor, the volume the
+    # floor creates there is vapour/released gas, which the pump carries to its outlet where it
+    # collapses: the outlet line receives only the oil, q_pump - q_vapour [m^3/s] (q_vapour =
+    # floor rate / (beta / V) of the inlet line). Assumed, because the lumped lines have no two-phase
+    # state; it makes the makeup path's capacity (makeup_conductance_m3_s_pa) limit the pump's delivery
+    # when the rod stalls and all the pump's inlet flow must come from the accumulator.
+    if q_pump > 0.0:
+        q1 -= cav2 / stiff2
+    else:
+        q2 -= cav1 / stiff1
     f_p1 = stiff1 * (q1 - area_a * v) + cav1
     f_p2 = stiff2 * (q2 + area_b * v) + cav2
     j_p1 = -stiff1 * (c_int + c_pis + c_ext + g1) + dcav1
@@ -166,12 +177,26 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     j_v = (dstop - dfr) * inv_m
 
     # --- load circuit: trapped-oil spring between the relief limits -------------------------------------
+    # dF/dt = k(F) (v - c_L F / A_L^2): the chamber of the loading cylinder that the motion compresses,
+    # its oil (stiffness k_oil) in series with any free gas (isothermal, V_g at 1 bar abs; Merritt 1967
+    # sec. 2.3 for the effective bulk modulus of oil with entrained air): the hydraulic compliance is
+    # C = A_L^2 / k_oil + V_g p_atm / (p_L + p_atm)^2 [m^3/Pa] with p_L = |F| / A_L, so
+    # k(F) = A_L^2 / C [N/m]. c_L: the trapped chamber's leakage (q = c_L p_L) relaxes F at a hold.
     rate = p(IX.load_limit_rate_1_s)
     hi = p(IX.load_extend_force_n)
     lo = -p(IX.load_retract_force_n)
     over = max(f_load - hi, 0.0) - max(lo - f_load, 0.0)
-    f_f = p(IX.load_stiffness_n_m) * v - rate * over
-    j_f = -rate if (f_load > hi) | (f_load < lo) else 0.0
+    k_oil = p(IX.load_stiffness_n_m)
+    area_l = p(IX.load_piston_area_m2)
+    gas = p(IX.load_gas_volume_m3)
+    if gas > 0.0:
+        p_abs = abs(f_load) / area_l + ATMOSPHERE_PA
+        k_load = 1.0 / (1.0 / k_oil + gas * ATMOSPHERE_PA / (p_abs * p_abs * area_l * area_l))
+    else:
+        k_load = k_oil
+    leak_rate = k_load * p(IX.load_leakage_m3_s_pa) / (area_l * area_l)  # [1/s]
+    f_f = k_load * v - leak_rate * f_load - rate * over
+    j_f = -leak_rate - (rate if (f_load > hi) | (f_load < lo) else 0.0)
 
     f = (f_n, f_p1, f_p2, v, f_v, f_f)
     j = (-inv_tau, min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0), j_f)
