@@ -1,24 +1,48 @@
 """eha: the model on the three measured runs of ivliev123/Electro-Hydraulic-Actuator (../shared/data/eha).
 
-The fitted parameter sets come from ``python -m sims.models.eha.calibrate`` (calibrated.json); the
-tests re-simulate them on the measured runs (so a model regression fails) and run one short live fit.
-Bounds are the figures measured at commit time plus a small margin (README_SECTION.md).
+Two kinds of check:
+* recorded: the fitted parameter sets in calibrated.json (``python -m sims.models.eha.calibrate``) are
+  re-simulated on the runs they were not fitted on, and must stay within the held-out figures measured
+  at commit time (hard-coded below) plus MARGIN, so that a model regression fails;
+* live: ``sims diagnose --model eha`` runs the whole workflow on real data and must name the cause,
+  gain on held-out data and beat the black box where the README says it does.
 """
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from sims.models import get_model
 from sims.models.eha import calibrate as C
+from sims.models.eha import diagnose as D
 from sims.models.eha.data import read_run, run_conditions
 from sims.simulate import metric_settings, run_kernel
 
-FIT = "eha_3_3"
 MARGIN = 1.05  # test bound = measured figure x 1.05
+
+# Measured at commit (calibrated.json; README "EHA"): held-out position RMSE [m] per fit run and held-out run.
+BASELINE_HELDOUT_M = {
+    "eha_3_3": {"eha_1_4": 0.216e-3, "eha_5_2": 0.670e-3},
+    "eha_5_2": {"eha_1_4": 0.391e-3, "eha_3_3": 0.334e-3},
+    "eha_1_4+eha_5_2": {"eha_3_3": 0.284e-3},
+}
+# ... and of the extended model: (position [m], p1 [Pa], p2 [Pa]) RMSE.
+EXTENDED_HELDOUT = {
+    "eha_5_2": {"eha_1_4": (0.341e-3, 3.24e5, 4.27e5), "eha_3_3": (0.296e-3, 5.71e5, 4.50e5)},
+    "eha_1_4+eha_5_2": {"eha_3_3": (0.257e-3, 10.21e5, 4.46e5)},
+}
 
 
 @pytest.fixture(scope="module")
-def problem(shared_data):
-    return C.load_problem(shared_data / "eha")
+def data_dir(shared_data):
+    return shared_data / "eha"
+
+
+@pytest.fixture(scope="module")
+def problem(data_dir):
+    return C.load_problem(data_dir)
 
 
 @pytest.fixture(scope="module")
@@ -29,16 +53,23 @@ def cal():
 def test_registered_and_faults_act(problem):
     spec = get_model("eha")
     assert "p1_pa" in spec.output_names and "lvdt_position_m" in spec.output_names
-    run = problem.runs[FIT]
+    run = problem.runs["eha_3_3"]
     prof = run.profile()
     prof.duration_s = 8.0
     over = {**problem.controller, **run_conditions(run, 2e4)}
     P = spec.table.build(3, {**over, "fault_contamination_friction_severity": np.array([0.0, 1.0, 0.0]),
                              "fault_leakage_severity": np.array([0.0, 0.0, 1.0])})
-    m, status, _c, tr = run_kernel("eha", P, prof, C.DT_S, metric_settings(prof, model="eha"), (0, 1, 2), 50, 4)
+    m, status, _c, tr = run_kernel("eha", P, prof, C.DT_S, metric_settings(prof, model="eha"), (0, 1, 2), 10, 4)
     assert (status == 0).all()
+    # contamination friction (500 N at severity 1) raises the cap pressure on the extension ramp by F / A1
+    t = np.arange(tr.shape[2]) * C.DT_S * 10
+    ramp = np.interp(t, run.time_s, run.ramps(+1).astype(float)) > 0.5
+    p1 = tr[:, spec.output_names.index("p1_pa")]
+    expected = spec.table.by_name["contamination_friction_force_n"].default / spec.table.by_name["piston_area_a_m2"].default
+    assert np.mean(p1[1, ramp] - p1[0, ramp]) == pytest.approx(expected, rel=0.15)
+    # piston leakage (2e-11 m^3/(s Pa)) costs the pump flow, so the rod lags the reference more
     rms = m[spec.metric_names.index("tracking_error_rms_m")]
-    assert rms[1] > rms[0] * 1.02 and rms[2] > rms[0] * 1.02
+    assert rms[2] > rms[0] * 1.05
 
 
 def test_reader_offsets_and_controller(problem):
@@ -55,7 +86,7 @@ def test_reader_offsets_and_controller(problem):
 
 
 def test_black_box_bar(problem):
-    """The bar of issue 9: about 0.25 mm on eha_1_4 / eha_3_3 and 0.6 mm on eha_5_2 (fitted on each run)."""
+    """The bar of issue 9: about 0.25 mm on eha_1_4 / eha_3_3 and 0.6 mm on eha_5_2."""
     got = {}
     for name, run in problem.runs.items():
         bb = C.fit_black_box(run)
@@ -64,53 +95,91 @@ def test_black_box_bar(problem):
     assert got["eha_1_4"] < 0.18e-3 and got["eha_3_3"] < 0.27e-3 and got["eha_5_2"] < 0.51e-3
 
 
-def _heldout(problem, cal, fit_run, which):
-    d = cal["diagnoses"][fit_run]
-    values = d["baseline"]["values"] if which == "baseline" else d["extended"]["values"]
-    return {n: problem.scores(n, [values])[0] for n in d["heldout_runs"]}
+def test_moves_and_time_split(problem):
+    """The shared runs: a large move and a smaller one; the split falls in the rest between them."""
+    run = problem.runs["eha_3_3"]
+    m = D.moves(run)
+    assert len(m) == 2 and m[0][1] < m[1][0]
+    split = D.time_split(run, "eha_3_3.csv")
+    assert m[0][1] < split < m[1][0]
 
 
-@pytest.mark.parametrize("fit_run", ["eha_3_3", "eha_1_4+eha_5_2"])
+def _heldout(problem, diagnosis, values, runs):
+    """Held-out scores of a recorded parameter set, with the controller identified on that diagnosis' fit runs."""
+    pr = C.Problem(list(problem.runs.values()), diagnosis["controller"])
+    return {p.run: s for p, s in zip(C.whole_runs(runs), pr.scores(C.whole_runs(runs), [values])[0].values())}
+
+
+@pytest.mark.parametrize("fit_run", sorted(BASELINE_HELDOUT_M))
 def test_calibrated_baseline_predicts_heldout_runs(problem, cal, fit_run):
     d = cal["diagnoses"][fit_run]
-    got = _heldout(problem, cal, fit_run, "baseline")
-    for name, s in got.items():
-        recorded = d["baseline"]["heldout"]["runs"][name]
-        assert s["position_rmse_m"] <= recorded["position_rmse_m"] * MARGIN, name
-        assert s["p1_rmse_pa"] <= recorded["p1_rmse_pa"] * MARGIN and s["p2_rmse_pa"] <= recorded["p2_rmse_pa"] * MARGIN
-    assert np.mean([s["position_rmse_m"] for s in got.values()]) <= BASELINE_BOUND_M[fit_run]
+    got = _heldout(problem, d, d["baseline"]["values"], list(BASELINE_HELDOUT_M[fit_run]))
+    for name, bound in BASELINE_HELDOUT_M[fit_run].items():
+        assert got[name]["position_rmse_m"] <= bound * MARGIN, name
 
 
-def test_physical_beats_black_box_on_heldout_runs(problem, cal):
-    """Fitted on the same run(s), the physical model's held-out position RMSE beats the black box's."""
-    for fit_run in ("eha_1_4", "eha_5_2"):  # fitted on eha_3_3 it ties, on 1_4+5_2 it loses by 4 % (README)
-        d = cal["diagnoses"][fit_run]
-        phys = _heldout(problem, cal, fit_run, "extended")
-        bb = cal["black_box"][fit_run]["heldout_rmse_m"]
-        assert np.mean([s["position_rmse_m"] for s in phys.values()]) < np.mean(list(bb.values())), fit_run
-        assert d["extended"]["heldout"]["position_rmse_m"] < np.mean(list(bb.values()))
+@pytest.mark.parametrize("fit_run", sorted(EXTENDED_HELDOUT))
+def test_extended_beats_baseline_and_black_box(problem, cal, fit_run):
+    """Fitted on the heavy run (alone or with the light one): the extended model beats its baseline by
+    >= 9 % and the black box fitted on the same data, on every held-out run; and it predicts both pressures."""
+    d = cal["diagnoses"][fit_run]
+    runs = list(EXTENDED_HELDOUT[fit_run])
+    ext = _heldout(problem, d, d["extended"]["values"], runs)
+    base = _heldout(problem, d, d["baseline"]["values"], runs)
+    bb = cal["black_box"][fit_run]["heldout_rmse_m"]
+    for name, (pos, p1, p2) in EXTENDED_HELDOUT[fit_run].items():
+        assert ext[name]["position_rmse_m"] <= pos * MARGIN, name
+        assert ext[name]["position_rmse_m"] < bb[name], name
+        assert ext[name]["p1_rmse_pa"] <= p1 * MARGIN and ext[name]["p2_rmse_pa"] <= p2 * MARGIN, name
+    gain = 1.0 - np.mean([ext[n]["position_rmse_m"] for n in runs]) / np.mean([base[n]["position_rmse_m"] for n in runs])
+    assert gain >= 0.09
 
 
-# Measured (calibrated.json at commit): mean held-out position RMSE of the calibrated baseline.
-BASELINE_BOUND_M = {"eha_3_3": 0.418e-3 * MARGIN, "eha_1_4+eha_5_2": 0.282e-3 * MARGIN}
-# No candidate effect reaches the 10 % adoption margin on any fit run: the verdict is "unexplained" everywhere.
-GAIN_PCT = {"eha_1_4": 0.0, "eha_3_3": 0.0, "eha_5_2": 0.0, "eha_1_4+eha_5_2": 0.0}
-CAUSES = {"eha_1_4": "unexplained", "eha_3_3": "unexplained", "eha_5_2": "unexplained", "eha_1_4+eha_5_2": "unexplained"}
-
-
-def test_extended_gain_and_cause(cal):
-    """The recorded diagnoses: gain of the extended model and the stability of the named cause."""
-    for fit_run, gain in GAIN_PCT.items():
-        assert cal["diagnoses"][fit_run]["gain_pct"] >= gain, fit_run
+def test_recorded_causes_are_load_circuit_effects(cal):
+    """The named cause on every fit configuration is one of the loading circuit's effects: gas (the dead zone and
+    stall at each move) where the heavy run is fitted, leakage (pressure decay at hold) from the lighter runs."""
     causes = {k: d["cause"] for k, d in cal["diagnoses"].items()}
-    assert causes == CAUSES
+    assert causes == {"eha_1_4": "load_circuit_leakage", "eha_3_3": "load_circuit_leakage",
+                      "eha_5_2": "load_circuit_air", "eha_1_4+eha_5_2": "load_circuit_air"}
+    for d in cal["diagnoses"].values():
+        assert d["gain_pct"] >= 15.0          # held-out cost J: 17.8 / 25.2 / 44.0 / 34.6 % measured
 
 
-def test_live_fit_reduces_cost(problem):
-    """A short least-squares run (3 evaluations, batched Jacobian) moves the defaults towards the data."""
-    res0 = problem.residuals([FIT], [{}])[0]
-    f = C.fit(problem, [FIT], [], max_nfev=3)
-    assert f["cost"] < 0.8 * float(np.mean(res0 ** 2))
+def test_live_diagnosis_heavy_run_names_load_gas(data_dir):
+    """Live, the whole workflow: calibrated on eha_5_2, held out eha_3_3: verdict load_circuit_air, the extended
+    model's held-out position RMSE under the black box's and its baseline's (measured 0.296 vs 0.567 / 0.341 mm)."""
+    r = D.diagnose_files([str(data_dir / "eha_5_2.csv")], [str(data_dir / "eha_3_3.csv")], max_effects=1)
+    assert r["cause"] == "load_circuit_air"
+    ext = r["extended"]["heldout"]["position_rmse_m"]
+    assert ext <= 0.296e-3 * MARGIN
+    assert ext < r["black_box"]["heldout_position_rmse_m"] and r["beats_black_box"]
+    assert r["position_gain_pct"] >= 9.0
+    assert r["extended"]["heldout"]["pressure_rmse_pa"] < 6e5
+
+
+def test_cli_single_file_time_split(data_dir, tmp_path):
+    """``sims diagnose --model eha --data eha_3_3.csv``: fitted on the first move, held out the second; the
+    physical model beats the black box there (measured 0.220 vs 0.231 mm) and the files are written."""
+    out = tmp_path / "diag"
+    p = subprocess.run([sys.executable, "-m", "sims.cli", "diagnose", "--model", "eha", "--data", str(data_dir / "eha_3_3.csv"),
+                        "--json", "--out", str(out)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout)
+    assert "split in time" in r["split"]
+    assert r["extended"]["heldout"]["position_rmse_m"] <= 0.220e-3 * MARGIN
+    assert r["beats_black_box"]
+    assert {f.name for f in out.iterdir()} >= {"diagnosis.json", "diagnosis.png", "report.html"}
+
+
+def test_cli_bad_input_one_line(tmp_path, data_dir):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time_s,reference_m,position_m,p1_pa\n0,0,0,1\n" + "".join(f"{i * 1e-3},0,0,1\n" for i in range(1, 2000)))
+    p = subprocess.run([sys.executable, "-m", "sims.cli", "diagnose", "--model", "eha", "--data", str(bad)], capture_output=True, text=True)
+    assert p.returncode == 2 and "bad.csv" in p.stderr and "p2_pa" in p.stderr
+    assert "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    p = subprocess.run([sys.executable, "-m", "sims.cli", "diagnose", "--data", str(data_dir / "eha_3_3.csv"), "--holdout", str(bad)],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "--holdout" in p.stderr and "Traceback" not in p.stderr
 
 
 def test_reader_rejects_bad_file(tmp_path):

@@ -1,6 +1,7 @@
 """``sims diagnose``: registered in sims/cli.py with ``add_parser(sub)``."""
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -12,6 +13,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--model", default="st_lp")
     p.add_argument("--data", action="append", required=True, metavar="FILE",
                    help="measured test (CSV/Parquet, shared/docs/measured-data.md); repeat: the last file is held out")
+    p.add_argument("--holdout", action="append", default=None, metavar="FILE",
+                   help="eha only: a measured run that is only predicted, never fitted (repeat); without it a single "
+                        "--data file is split in time (fit on its first move, hold out the second)")
     p.add_argument("--out", default=None, metavar="DIR", help="write report.html, diagnosis.png, diagnosis.json, override.yaml")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the text report")
     p.add_argument("--dt", type=float, default=None, help="integration step [s] (default: the model's)")
@@ -27,12 +31,30 @@ def cmd_diagnose(args) -> int:
         parent = Path(args.out).resolve().parent
         if not parent.exists():
             raise InputError(f"--out: folder {parent} does not exist")
+    if args.model == "eha":  # a model with its own position loop, calibrated on real data (sims/models/eha/diagnose.py)
+        return _diagnose_eha(args)
+    if args.holdout:
+        raise InputError(f"--holdout: only for --model eha; for {args.model} repeat --data (the last file is held out)")
     result = diagnose(args.data, model=args.model, dt_s=args.dt, keep_traces=args.out is not None)
     if args.out is not None:
         written = write(result, Path(args.out))
         if not args.json:
             print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
     print(to_json(result) if args.json else text(result))
+    return 0
+
+
+def _diagnose_eha(args) -> int:
+    from ..models.eha import diagnose as eha
+    if args.dt is not None:
+        raise InputError("--dt: the eha diagnosis runs at the model's 0.2 ms step (sims.models.eha.calibrate.DT_S)")
+    log = (lambda msg: print(msg, file=sys.stderr)) if not args.json else None
+    result = eha.diagnose_files(args.data, args.holdout or [], log=log)
+    if args.out is not None:
+        written = eha.write(result, Path(args.out))
+        if not args.json:
+            print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
+    print(json.dumps(eha.public(result), indent=1, default=float) if args.json else eha.text(result))
     return 0
 
 

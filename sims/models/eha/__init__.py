@@ -3,7 +3,8 @@
 Position reference -> P controller with output saturation (motor_cmd) -> DC motor as a speed lag with
 load droop -> fixed-displacement pump with internal/external leakage -> cylinder chambers with hoses,
 accumulator makeup through cross-piloted check valves -> single-rod cylinder with friction -> load
-circuit opposing the motion. Data reader: data.py; black box, calibration and diagnosis: calibrate.py.
+circuit opposing the motion. Data reader: data.py; black box, calibration and candidate effects:
+calibrate.py; ``sims diagnose --model eha``: diagnose.py.
 """
 from ..registry import ModelSpec
 from . import kernel, rhs

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -53,18 +54,35 @@ BASELINE = {
     "bulk_modulus_pa": 1.0,                # 7e7-5e8 Pa: oil with rubber hoses (Watton 2009, ch. 2: hoses cut beta by 2-10x)
     "makeup_conductance_m3_s_pa": 2.0,
 }
-# effect -> {parameter: (start, unit, lo, hi)}: value = start + unit x, within the table's range.
+# Candidate effects: the vocabulary of shared/docs/measured-data.md that this model expresses as kernel
+# extensions (all off in the baseline), plus two effects added for a pump-controlled bench with a loading
+# circuit (the vocabulary allows additions). effect -> {parameter: (unit, lo, hi, scan values)}: value =
+# off + unit x within [lo, hi]; the scan values are tried first (one batched call) and the best starts
+# the least-squares fit, because an effect that starts at exactly "off" has a flat cost in some of them.
 CANDIDATES = {
-    "coulomb_friction": {"friction_coulomb_n": (0.0, 200.0, 0.0, 4000.0)},
-    "stiction": {"friction_breakaway_n": (0.0, 300.0, 0.0, 8000.0)},
-    "spool_deadband": {"motor_deadband_cmd": (0.0, 50.0, 0.0, 800.0)},
-    "internal_leakage": {"piston_leakage_m3_s_pa": (0.0, 1e-12, 0.0, 5e-11)},
-    "transport_delay": {"command_delay_s": (0.0, 0.01, 0.0, 0.3)},
-    "decalibration": {"sensor_offset_m": (0.0, 1e-4, -2e-3, 2e-3)},
-    "load_circuit_air": {"load_gas_volume_m3": (0.0, 5e-7, 0.0, 2e-5)},
-    "load_circuit_leakage": {"load_leakage_m3_s_pa": (0.0, 2e-15, 0.0, 1e-12)},
+    "coulomb_friction": {"friction_coulomb_n": (200.0, 0.0, 4000.0, (100.0, 400.0, 1500.0))},
+    "stiction": {"friction_breakaway_n": (300.0, 0.0, 8000.0, (300.0, 1000.0, 3000.0))},
+    "spool_deadband": {"motor_deadband_cmd": (50.0, 0.0, 800.0, (30.0, 100.0, 300.0))},
+    "internal_leakage": {"piston_leakage_m3_s_pa": (1e-12, 0.0, 5e-11, (3e-13, 2e-12, 1e-11))},
+    "transport_delay": {"command_delay_s": (0.01, 0.0, 0.3, (0.01, 0.04, 0.1))},
+    "decalibration": {"sensor_offset_m": (1e-4, -2e-3, 2e-3, (-5e-4, -1e-4, 1e-4, 5e-4))},
+    "load_circuit_air": {"load_gas_volume_m3": (5e-7, 0.0, 2e-5, (5e-7, 2e-6, 5e-6))},
+    "load_circuit_leakage": {"load_leakage_m3_s_pa": (2e-15, 0.0, 1e-12, (5e-15, 3e-14, 2e-13))},
 }
-WHAT = {"spool_deadband": "motor/pump dead band (no rotation below a command level): the pump-controlled form of a spool deadband"}
+WHAT = {
+    "coulomb_friction": "Coulomb friction of the rod seals",
+    "stiction": "break-away friction above the sliding level",
+    "spool_deadband": "motor/pump dead band (no rotation below a command level): the pump-controlled form of a spool deadband",
+    "internal_leakage": "leakage across the piston seal",
+    "transport_delay": "dead time between the reference and the controller",
+    "decalibration": "position sensor zero offset",
+    "load_circuit_air": "free gas in the loading circuit: the load builds only once the gas is compressed "
+                        "(added effect; signature: a soft start, then a stall while the load pressure builds, at each move)",
+    "load_circuit_leakage": "leakage of the loading circuit's trapped chamber "
+                            "(added effect; signature: the load pressure decays at a hold, the position does not move)",
+}
+ADDED_EFFECTS = ("load_circuit_air", "load_circuit_leakage")
+SCAN_FULL_FITS = 8   # candidates fully fitted per round (the best by the scan; 8 = all)
 
 
 # --- black box ------------------------------------------------------------------------------------------
@@ -76,11 +94,27 @@ def black_box_response(run: Run, time_constant_s: float, delay_s: float) -> np.n
     return lfilter([1.0 - a], [1.0, -a], r, zi=[a * run.reference_m[0]])[0]
 
 
-def fit_black_box(run: Run) -> dict:
-    m = run.time_s >= WARMUP_S
-    sol = least_squares(lambda x: (black_box_response(run, x[0], x[1]) - run.position_m)[m], [0.1, 0.05],
-                        bounds=([1e-3, 0.0], [2.0, 1.0]), x_scale=[0.05, 0.05])
+def fit_black_box(run: Run, t0_s: float = WARMUP_S, t1_s: float = float("inf")) -> dict:
+    """Least-squares lag and dead time on the samples in [t0_s, t1_s) (the response itself runs over the whole run)."""
+    return fit_black_box_parts({run.name: run}, [Part(run.name, t0_s, t1_s)])
+
+
+def fit_black_box_parts(runs: dict, parts) -> dict:
+    def stacked(x):
+        out = []
+        for part in parts:
+            run = runs[part.run]
+            m = (run.time_s >= part.t0_s) & (run.time_s < part.t1_s)
+            out.append((black_box_response(run, x[0], x[1]) - run.position_m)[m])
+        return np.concatenate(out)
+    sol = least_squares(stacked, [0.1, 0.05], bounds=([1e-3, 0.0], [2.0, 1.0]), x_scale=[0.05, 0.05])
     return {"time_constant_s": float(sol.x[0]), "delay_s": float(sol.x[1])}
+
+
+def black_box_rmse(runs: dict, part, bb: dict) -> float:
+    run = runs[part.run]
+    m = (run.time_s >= part.t0_s) & (run.time_s < part.t1_s)
+    return rmse(black_box_response(run, bb["time_constant_s"], bb["delay_s"])[m], run.position_m[m])
 
 
 def rmse(a, b) -> float:
@@ -88,18 +122,44 @@ def rmse(a, b) -> float:
 
 
 # --- physical model -------------------------------------------------------------------------------------------
-class Problem:
-    """Runs, their conditions and batched simulation of parameter sets on them."""
+@dataclass(frozen=True)
+class Part:
+    """A time window of one run, fitted or held out: [t0_s, t1_s)."""
+    run: str
+    t0_s: float = WARMUP_S
+    t1_s: float = float("inf")
 
-    def __init__(self, runs: list[Run], controller: dict):
+    def label(self) -> str:
+        whole = self.t0_s <= WARMUP_S and not np.isfinite(self.t1_s)
+        return self.run if whole else f"{self.run} [{self.t0_s:.1f}, {min(self.t1_s, 999):.1f}) s"
+
+
+def whole_runs(names) -> list[Part]:
+    return [Part(n) for n in names]
+
+
+class Problem:
+    """Runs, their conditions and batched simulation of parameter sets on them.
+
+    ``condition_windows``: run -> (t0, t1) over which the run's conditions (load level) are estimated;
+    a run split in time into a fitted and a held-out part estimates them on the fitted part only.
+    """
+
+    def __init__(self, runs: list[Run], controller: dict, condition_windows: dict | None = None):
         self.runs = {r.name: r for r in runs}
         self.controller = controller
+        self.condition_windows = condition_windows or {}
         self.names = TABLE.names
         self.n_sim = 0
 
+    def conditions(self, run: Run, viscous: float) -> dict:
+        window = self.condition_windows.get(run.name)
+        mask = None if window is None else (run.time_s >= window[0]) & (run.time_s < window[1])
+        return run_conditions(run, viscous, mask)
+
     def base_column(self, run: Run, values: dict) -> np.ndarray:
         viscous = values.get("viscous_friction_n_s_m", TABLE.by_name["viscous_friction_n_s_m"].default)
-        over = {**self.controller, **run_conditions(run, viscous), **values}
+        over = {**self.controller, **self.conditions(run, viscous), **values}
         return TABLE.build(1, over)[:, 0]
 
     def simulate(self, run_name: str, sets: list[dict], every: int = FIT_EVERY) -> dict:
@@ -124,12 +184,21 @@ class Problem:
         idx = np.clip(np.round(t / np.median(np.diff(run.time_s))).astype(int), 0, run.time_s.size - 1)
         return {"position_m": run.position_m[idx], "p1_pa": run.p1_pa[idx], "p2_pa": run.p2_pa[idx]}
 
-    def residuals(self, run_names, sets: list[dict], channels=("position_m", "p1_pa", "p2_pa")) -> np.ndarray:
+    def _per_run(self, parts, sets, every):
+        sims = {}
+        for part in parts:
+            if part.run not in sims:
+                sim = self.simulate(part.run, sets, every)
+                sims[part.run] = (sim, self.measured(part.run, sim["time_s"]))
+        return sims
+
+    def residuals(self, parts: list[Part], sets: list[dict], channels=("position_m", "p1_pa", "p2_pa")) -> np.ndarray:
+        """Scaled residuals (model - measured) / scale of each set, rows = sets (POSITION_SCALE_M, PRESSURE_SCALE_PA)."""
+        sims = self._per_run(parts, sets, FIT_EVERY)
         rows = []
-        for name in run_names:
-            sim = self.simulate(name, sets)
-            meas = self.measured(name, sim["time_s"])
-            m = sim["time_s"] >= WARMUP_S
+        for part in parts:
+            sim, meas = sims[part.run]
+            m = (sim["time_s"] >= part.t0_s) & (sim["time_s"] < part.t1_s)
             for ch in channels:
                 scale = POSITION_SCALE_M if ch == "position_m" else PRESSURE_SCALE_PA
                 model = sim["lvdt_position_m" if ch == "position_m" else ch]
@@ -139,23 +208,30 @@ class Problem:
                 rows.append(r)
         return np.concatenate(rows, axis=1)
 
-    def scores(self, run_name: str, sets: list[dict]) -> list[dict]:
-        """Position RMSE [m] and pressure RMSE [Pa] at every 1 ms sample after the warm-up, per set."""
-        sim = self.simulate(run_name, sets, every=5)
-        meas = self.measured(run_name, sim["time_s"])
-        m = sim["time_s"] >= WARMUP_S
-        return [{"position_rmse_m": rmse(sim["lvdt_position_m"][j, m], meas["position_m"][m]),
-                 "p1_rmse_pa": rmse(sim["p1_pa"][j, m], meas["p1_pa"][m]),
-                 "p2_rmse_pa": rmse(sim["p2_pa"][j, m], meas["p2_pa"][m]),
-                 "failed": bool(sim["status"][j])} for j in range(len(sets))]
+    def scores(self, parts: list[Part], sets: list[dict]) -> list[dict]:
+        """Per set and part: position RMSE [m], pressure RMSEs [Pa] and the scaled cost J at every 1 ms sample."""
+        sims = self._per_run(parts, sets, 5)
+        out = [dict() for _ in sets]
+        for part in parts:
+            sim, meas = sims[part.run]
+            m = (sim["time_s"] >= part.t0_s) & (sim["time_s"] < part.t1_s)
+            for j in range(len(sets)):
+                e = {ch: (sim["lvdt_position_m" if ch == "position_m" else ch][j, m] - meas[ch][m]) for ch in ("position_m", "p1_pa", "p2_pa")}
+                failed = bool(sim["status"][j]) or not all(np.all(np.isfinite(v)) for v in e.values())
+                z = np.concatenate([e["position_m"] / POSITION_SCALE_M, e["p1_pa"] / PRESSURE_SCALE_PA, e["p2_pa"] / PRESSURE_SCALE_PA])
+                out[j][part.label()] = {"position_rmse_m": rmse(e["position_m"], 0.0), "p1_rmse_pa": rmse(e["p1_pa"], 0.0),
+                                        "p2_rmse_pa": rmse(e["p2_pa"], 0.0), "cost": float(np.mean(z ** 2)),
+                                        "failed": failed}
+        return out
 
 
 def _knobs(effects: list[str]) -> list[tuple]:
     """(parameter, kind, start, unit, lo, hi) of the baseline plus the effects' parameters."""
     out = [(n, "log", TABLE.by_name[n].default, 1.0, -bound, bound) for n, bound in BASELINE.items()]
     for e in effects:
-        for n, (start, unit, lo, hi) in CANDIDATES[e].items():
-            out.append((n, "lin", start, unit, (lo - start) / unit, (hi - start) / unit))
+        for n, (unit, lo, hi, _scan) in CANDIDATES[e].items():
+            off = TABLE.by_name[n].default
+            out.append((n, "lin", off, unit, (lo - off) / unit, (hi - off) / unit))
     return out
 
 
@@ -163,8 +239,8 @@ def _values(knobs, x) -> dict:
     return {k[0]: (k[2] * float(np.exp(xi)) if k[1] == "log" else k[2] + k[3] * float(xi)) for k, xi in zip(knobs, x)}
 
 
-def fit(problem: Problem, run_names, effects: list[str], start: dict | None = None, max_nfev: int = 20) -> dict:
-    """Least-squares fit of the baseline (+ effects) on ``run_names``; the Jacobian is one batched call."""
+def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | None = None, max_nfev: int = 25) -> dict:
+    """Least-squares fit of the baseline (+ effects) on ``parts``; the Jacobian is one batched kernel call."""
     knobs = _knobs(effects)
     lo = np.array([k[4] for k in knobs])
     hi = np.array([k[5] for k in knobs])
@@ -172,9 +248,7 @@ def fit(problem: Problem, run_names, effects: list[str], start: dict | None = No
     for i, k in enumerate(knobs):
         if start and k[0] in start:
             x0[i] = np.log(start[k[0]] / k[2]) if k[1] == "log" else (start[k[0]] - k[2]) / k[3]
-    # effects start a little inside their range (a zero-gradient start at exactly "off" can stall)
-    for i, k in enumerate(knobs):
-        if k[1] == "lin" and not (start and k[0] in start):
+        elif k[1] == "lin":  # a zero-gradient start at exactly "off" can stall
             x0[i] = min(max(1.0, lo[i]), hi[i])
     x0 = np.clip(x0, lo + 1e-6, hi - 1e-6)
     cache = {}
@@ -184,13 +258,13 @@ def fit(problem: Problem, run_names, effects: list[str], start: dict | None = No
         key = x.tobytes()
         if key not in cache:
             cache.clear()
-            cache[key] = problem.residuals(run_names, [_values(knobs, x)])[0]
+            cache[key] = problem.residuals(parts, [_values(knobs, x)])[0]
         return cache[key]
 
     def jac(x):
         h = np.where(x + step <= hi, step, -step)
         X = [x] + [x + h[i] * np.eye(len(x))[i] for i in range(len(x))]
-        R = problem.residuals(run_names, [_values(knobs, xx) for xx in X])
+        R = problem.residuals(parts, [_values(knobs, xx) for xx in X])
         return ((R[1:] - R[0][None, :]) / h[:, None]).T
 
     sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", x_scale=1.0, ftol=1e-4, xtol=1e-4, max_nfev=max_nfev)
@@ -200,57 +274,97 @@ def fit(problem: Problem, run_names, effects: list[str], start: dict | None = No
     values = _values(knobs, sol.x)
     sd = {}
     for i, k in enumerate(knobs):
-        s = float(np.sqrt(max(cov[i, i], 0.0)))
-        sd[k[0]] = values[k[0]] * s if k[1] == "log" else abs(k[3]) * s
+        sdx = float(np.sqrt(max(cov[i, i], 0.0)))
+        sd[k[0]] = values[k[0]] * sdx if k[1] == "log" else abs(k[3]) * sdx
+    at_bound = [k[0] for i, k in enumerate(knobs) if sol.x[i] <= lo[i] + 1e-3 or sol.x[i] >= hi[i] - 1e-3]
     return {"effects": list(effects), "values": values, "sd": sd, "cost": float(np.mean(sol.fun ** 2)),
-            "nfev": int(sol.nfev)}
+            "nfev": int(sol.nfev), "at_bound": at_bound}
 
 
-def heldout(problem: Problem, names, sets: list[dict]) -> list[dict]:
-    """Per set: per-run scores and the mean held-out position RMSE."""
-    per = {n: problem.scores(n, sets) for n in names}
-    return [{"runs": {n: per[n][j] for n in names},
-             "position_rmse_m": float(np.mean([per[n][j]["position_rmse_m"] for n in names]))} for j in range(len(sets))]
+def heldout(problem: Problem, parts: list[Part], sets: list[dict]) -> list[dict]:
+    """Per set: per-part scores, the mean held-out position and pressure RMSE and the mean scaled cost J."""
+    per = problem.scores(parts, sets)
+    out = []
+    for sc in per:
+        vals = list(sc.values())
+        out.append({"parts": sc, "position_rmse_m": float(np.mean([v["position_rmse_m"] for v in vals])),
+                    "pressure_rmse_pa": float(np.mean([(v["p1_rmse_pa"] + v["p2_rmse_pa"]) / 2 for v in vals])),
+                    "cost": float(np.mean([v["cost"] for v in vals])), "failed": any(v["failed"] for v in vals)})
+    return out
 
 
-def diagnose(problem: Problem, fit_run: str, max_effects: int = 2, log=print) -> dict:
-    """Calibrate the baseline on ``fit_run``, then greedy forward selection of effects scored on the other runs."""
-    fit_runs = fit_run.split("+")
-    others = [n for n in problem.runs if n not in fit_runs]
-    base = fit(problem, fit_runs, [])
-    base_score = heldout(problem, others, [base["values"]])[0]
-    log(f"  baseline on {fit_run}: held-out position RMSE {base_score['position_rmse_m'] * 1e3:.3f} mm")
+def _scan_start(problem: Problem, parts, current: dict, effects: list[str]) -> dict:
+    """Best scan value of each effect's parameter on top of ``current`` (one batched call): effect -> start values."""
+    sets, owners = [], []
+    for e in effects:
+        for n, (_u, _lo, _hi, scan) in CANDIDATES[e].items():
+            for v in scan:
+                sets.append({**current, n: v})
+                owners.append((e, n, v))
+    R = problem.residuals(parts, sets)
+    cost = np.mean(R ** 2, axis=1)
+    best = {}
+    for (e, n, v), c in zip(owners, cost):
+        if e not in best or c < best[e][1]:
+            best[e] = ({**current, n: v}, float(c))
+    return best
+
+
+def diagnose(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_effects: int = 3, log=print) -> dict:
+    """Calibrate the baseline on ``fit_parts``, then greedy forward selection of effects scored on ``held_parts``.
+
+    Each round: every remaining candidate is scanned (batched), the best SCAN_FULL_FITS are fitted together
+    with the baseline parameters, all are scored on the held-out parts by the mean scaled cost J (position
+    in 0.05 mm, pressures in bar, the fit's own weighting). The best is adopted if it lowers the held-out J
+    by at least ADOPT_MARGIN; the verdict is the first adopted effect ("unexplained" if none).
+    """
+    base = fit(problem, fit_parts, [])
+    base_score = heldout(problem, held_parts, [base["values"]])[0]
+    log(f"  baseline: fit cost {base['cost']:.2f}, held-out position RMSE {base_score['position_rmse_m'] * 1e3:.3f} mm, "
+        f"pressure {base_score['pressure_rmse_pa'] / 1e5:.2f} bar, J {base_score['cost']:.2f}")
     adopted, current, current_score = [], base, base_score
     rounds = []
     while len(adopted) < max_effects:
-        tried = {}
-        for effect in CANDIDATES:
-            if effect in adopted:
-                continue
-            tried[effect] = fit(problem, fit_runs, adopted + [effect], start=current["values"])
-        names = list(tried)
-        scores = heldout(problem, others, [tried[e]["values"] for e in names])
-        ranking = sorted(({"effect": e, "heldout_position_rmse_m": s["position_rmse_m"], "params":
-                           {k: tried[e]["values"][k] for k in CANDIDATES[e]}, "sd": {k: tried[e]["sd"][k] for k in CANDIDATES[e]},
-                           "gain_pct": 100.0 * (1.0 - s["position_rmse_m"] / current_score["position_rmse_m"]),
-                           "fit": tried[e], "score": s} for e, s in zip(names, scores)), key=lambda r: r["heldout_position_rmse_m"])
+        remaining = [e for e in CANDIDATES if e not in adopted]
+        scan = _scan_start(problem, fit_parts, current["values"], remaining)
+        order = sorted(remaining, key=lambda e: scan[e][1])
+        tried = {e: fit(problem, fit_parts, adopted + [e], start=scan[e][0]) for e in order[:SCAN_FULL_FITS]}
+        names = order
+        sets = [tried[e]["values"] if e in tried else scan[e][0] for e in names]
+        scores = heldout(problem, held_parts, sets)
+        ranking = []
+        for e, vals, sc in zip(names, sets, scores):
+            f = tried.get(e)
+            ranking.append({"effect": e, "fitted": f is not None, "heldout_cost": sc["cost"],
+                            "heldout_position_rmse_m": sc["position_rmse_m"], "heldout_pressure_rmse_pa": sc["pressure_rmse_pa"],
+                            "gain_pct": 100.0 * (1.0 - sc["cost"] / current_score["cost"]),
+                            "position_gain_pct": 100.0 * (1.0 - sc["position_rmse_m"] / current_score["position_rmse_m"]),
+                            "params": {k: vals[k] for k in CANDIDATES[e]},
+                            "sd": {k: f["sd"][k] for k in CANDIDATES[e]} if f else {},
+                            "_fit": f, "_score": sc})
+        ranking.sort(key=lambda r: (not r["fitted"], r["heldout_cost"]))
         for r in ranking:
-            log(f"    + {r['effect']:<17s} held-out {r['heldout_position_rmse_m'] * 1e3:.3f} mm ({r['gain_pct']:+.1f} %)")
+            log(f"    + {r['effect']:<21s} held-out J {r['heldout_cost']:8.2f} ({r['gain_pct']:+.1f} %), position "
+                f"{r['heldout_position_rmse_m'] * 1e3:.3f} mm ({r['position_gain_pct']:+.1f} %)" + ("" if r["fitted"] else "  [scan only]"))
         best = ranking[0]
-        rounds.append({"on_top_of": list(adopted), "ranking": [{k: v for k, v in r.items() if k not in ("fit", "score")} for r in ranking]})
-        if best["gain_pct"] < 100.0 * ADOPT_MARGIN:
+        rounds.append({"on_top_of": list(adopted), "ranking": [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranking]})
+        if not best["fitted"] or best["gain_pct"] < 100.0 * ADOPT_MARGIN:
             break
         adopted.append(best["effect"])
-        current, current_score = best["fit"], best["score"]
-    return {"fit_run": fit_run, "heldout_runs": others, "baseline": {"values": base["values"], "sd": base["sd"], "heldout": base_score},
+        current, current_score = best["_fit"], best["_score"]
+    return {"fit_parts": [p.label() for p in fit_parts], "heldout_parts": [p.label() for p in held_parts],
+            "baseline": {"values": base["values"], "sd": base["sd"], "at_bound": base["at_bound"], "heldout": base_score},
             "extended": {"effects": adopted, "values": current["values"], "sd": current["sd"], "heldout": current_score},
             "cause": adopted[0] if adopted else "unexplained", "rounds": rounds,
-            "gain_pct": 100.0 * (1.0 - current_score["position_rmse_m"] / base_score["position_rmse_m"])}
+            "gain_pct": 100.0 * (1.0 - current_score["cost"] / base_score["cost"]),
+            "position_gain_pct": 100.0 * (1.0 - current_score["position_rmse_m"] / base_score["position_rmse_m"])}
 
 
-def load_problem(data_dir: str | Path) -> Problem:
+def load_problem(data_dir: str | Path, fit_runs=None) -> Problem:
+    """The three shared runs; the controller is identified on ``fit_runs`` (default: all)."""
     runs = [read_run(Path(data_dir) / f"{n}.csv") for n in RUN_NAMES]
-    return Problem(runs, controller_from_data(runs))
+    chosen = [r for r in runs if fit_runs is None or r.name in fit_runs]
+    return Problem(runs, controller_from_data(chosen))
 
 
 def load_calibrated(path: str | Path = DEFAULT_OUT) -> dict:
@@ -261,42 +375,36 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sims.models.eha.calibrate", description=__doc__.split("\n\n")[0])
     ap.add_argument("--data-dir", default=str(Path(__file__).resolve().parents[4] / "shared" / "data" / "eha"))
     ap.add_argument("--out", default=str(DEFAULT_OUT))
-    ap.add_argument("--fit-runs", default=",".join(RUN_NAMES) + ",eha_1_4+eha_5_2", help="comma-separated fit runs, each fitted in turn (a+b: fitted together); the others are held out")
-    ap.add_argument("--max-effects", type=int, default=2)
+    ap.add_argument("--fit-runs", default=",".join(RUN_NAMES) + ",eha_1_4+eha_5_2",
+                    help="comma-separated fit runs, each fitted in turn (a+b: fitted together); the others are held out")
+    ap.add_argument("--max-effects", type=int, default=3)
     args = ap.parse_args(argv)
     t0 = time.time()
-    problem = load_problem(args.data_dir)
-    out = {"controller": problem.controller, "conditions": {n: run_conditions(r, 0.0) for n, r in problem.runs.items()},
-           "black_box": {}, "diagnoses": {}}
-    for name, run in problem.runs.items():
-        bb = fit_black_box(run)
-        out["black_box"][name] = {**bb, "rmse_m": rmse(black_box_response(run, **bb)[run.time_s >= WARMUP_S],
-                                                        run.position_m[run.time_s >= WARMUP_S])}
-        print(f"black box {name}: T = {bb['time_constant_s'] * 1e3:.1f} ms, delay = {bb['delay_s'] * 1e3:.1f} ms, "
-              f"RMSE {out['black_box'][name]['rmse_m'] * 1e3:.3f} mm (fitted on itself)")
+    out = {"conditions": {}, "black_box": {}, "diagnoses": {}}
+    n_sim = 0
     for fit_run in args.fit_runs.split(","):
         fit_runs = fit_run.split("+")
-        if len(fit_runs) == 1:
-            bb = out["black_box"][fit_run]
-        else:  # one black box on the fit runs together
-            def stacked(x):
-                return np.concatenate([(black_box_response(problem.runs[n], x[0], x[1]) - problem.runs[n].position_m)[problem.runs[n].time_s >= WARMUP_S]
-                                       for n in fit_runs])
-            sol = least_squares(stacked, [0.1, 0.1], bounds=([1e-3, 0.0], [2.0, 1.0]), x_scale=[0.05, 0.05])
-            bb = out["black_box"][fit_run] = {"time_constant_s": float(sol.x[0]), "delay_s": float(sol.x[1])}
-        cross = {n: rmse(black_box_response(r, bb["time_constant_s"], bb["delay_s"])[r.time_s >= WARMUP_S], r.position_m[r.time_s >= WARMUP_S])
-                 for n, r in problem.runs.items() if n not in fit_runs}
-        bb["heldout_rmse_m"] = cross
-        print(f"diagnosis, fit on {fit_run} (black box fitted there, held out: "
-              + ", ".join(f"{n} {v * 1e3:.3f} mm" for n, v in cross.items()) + ")")
-        out["diagnoses"][fit_run] = diagnose(problem, fit_run, args.max_effects)
-        d = out["diagnoses"][fit_run]
-        print(f"  verdict {d['cause']}, extended {d['extended']['effects']}: held-out {d['extended']['heldout']['position_rmse_m'] * 1e3:.3f} mm, "
-              f"gain {d['gain_pct']:.1f} %")
-    out["simulations"] = problem.n_sim
+        problem = load_problem(args.data_dir, fit_runs)
+        out["conditions"] = {n: run_conditions(r, 0.0) for n, r in problem.runs.items()}
+        fit_parts = whole_runs(fit_runs)
+        held_parts = whole_runs([n for n in problem.runs if n not in fit_runs])
+        bb = fit_black_box_parts(problem.runs, fit_parts)
+        bb["fit_rmse_m"] = {p.run: black_box_rmse(problem.runs, p, bb) for p in fit_parts}
+        bb["heldout_rmse_m"] = {p.run: black_box_rmse(problem.runs, p, bb) for p in held_parts}
+        out["black_box"][fit_run] = bb
+        print(f"fit on {fit_run}: black box T = {bb['time_constant_s'] * 1e3:.1f} ms, delay = {bb['delay_s'] * 1e3:.1f} ms, held out "
+              + ", ".join(f"{n} {v * 1e3:.3f} mm" for n, v in bb["heldout_rmse_m"].items()))
+        d = diagnose(problem, fit_parts, held_parts, args.max_effects)
+        d["controller"] = problem.controller
+        out["diagnoses"][fit_run] = d
+        print(f"  verdict {d['cause']}, extended {d['extended']['effects']}: held-out position "
+              + ", ".join(f"{k} {v['position_rmse_m'] * 1e3:.3f} mm" for k, v in d["extended"]["heldout"]["parts"].items())
+              + f"; gain J {d['gain_pct']:.1f} %, position {d['position_gain_pct']:.1f} %")
+        n_sim += problem.n_sim
+    out["simulations"] = n_sim
     out["elapsed_s"] = time.time() - t0
     Path(args.out).write_text(json.dumps(out, indent=1, default=float))
-    print(f"wrote {args.out} ({problem.n_sim} variant simulations, {out['elapsed_s']:.0f} s)")
+    print(f"wrote {args.out} ({n_sim} variant simulations, {out['elapsed_s']:.0f} s)")
     return 0
 
 

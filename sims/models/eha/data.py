@@ -96,14 +96,17 @@ def read_run(path: str | Path) -> Run:
                0.0, float(np.mean(p2[rest]) - acc), acc)
 
 
-def run_conditions(run: Run, viscous_n_s_m: float) -> dict:
-    """Parameter overrides this run fixes: offsets, accumulator pressure and load level (see module docstring)."""
+def run_conditions(run: Run, viscous_n_s_m: float, window: np.ndarray | None = None) -> dict:
+    """Parameter overrides this run fixes: offsets, accumulator pressure and load level (see module docstring).
+
+    ``window``: mask of the samples the load level may be estimated from (default: the whole run).
+    """
     v = np.gradient(run.position_m, run.time_s)
     force = (run.p1_pa - run.p1_offset_pa) * AREA_A - (run.p2_pa - run.p2_offset_pa) * AREA_B
     out = {"sensor_p1_offset_pa": run.p1_offset_pa, "sensor_p2_offset_pa": run.p2_offset_pa,
            "accumulator_pressure_pa": run.accumulator_pa}
     for sign, name in ((1, "load_extend_force_n"), (-1, "load_retract_force_n")):
-        m = run.ramps(sign)
+        m = run.ramps(sign) if window is None else run.ramps(sign) & window
         if m.sum() < 100:
             out[name] = TABLE.by_name[name].default
             continue

@@ -6,8 +6,9 @@ there): a P position controller commanding a 24 V / 250 W DC motor's speed, a fi
 area difference, hoses of 5 mm bore, 1-2 m long, and a second hydraulic circuit loading the rod.
 
 Sources: "bench" = the repository's description (SOURCE.md); "data" = estimated from the measured runs
-(how is said); "estimate" = an assumption, marked as such; "calibrated" = default is the value fitted by
-``python -m sims.models.eha.calibrate`` on eha_3_3 (see README_SECTION.md). Pressures are gauge.
+(how is said); "estimate" = an assumption, marked as such; "calibrated" = fitted per diagnosis by
+``sims diagnose --model eha`` / ``python -m sims.models.eha.calibrate`` (the default is the start of that fit,
+its range ``calibrate.BASELINE``); "extension" = a candidate effect, off by default. Pressures are gauge.
 Extension (positive velocity) is the rod moving out, driven by the cap side (chamber 1, port A).
 """
 from ...parameters import Parameter, ParameterTable, fault_parameters

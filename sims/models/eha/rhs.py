@@ -20,12 +20,19 @@ share between the lines switches smoothly with p1 - p2 over ``makeup_pilot_press
 rest, p1 = p2, both lines see the accumulator). The accumulator is a constant pressure: its 0.35 l
 of gas against the 23 cm^3 area-difference volume changes its pressure by a few percent.
 
+The pump draws from the low line; when the rod stalls, all of its inlet flow must come from the
+accumulator through the makeup path, and if that path cannot pass it the inlet line falls to its
+vapour floor and the pump delivers only the oil it draws (``q_pump - q_vapour``, see rhs): the
+stall at the start of each loaded extension.
+
 The load: the second circuit's loading cylinder is rigidly coupled to the rod and its oil leaves
 through a relief valve in whichever direction the rod moves. So the load opposes the motion in
 both directions (the data: p1 high on extension, p2 high on retraction, load pressure in the
 opposite line at each hold). Modelled as a trapped-oil spring between relief limits
 (elastoplastic): dF/dt = k v inside [-F_retract, F_extend], relaxed onto the limit outside;
-when the rod stops the force stays where it is (the trapped load pressure at a hold).
+when the rod stops the force stays where it is (the trapped load pressure at a hold). Two candidate
+extensions (off by default): free gas in the loading circuit (k falls at low load pressure) and the
+trapped chamber's leakage (F relaxes at a hold).
 
 Parameters are read from the block buffer ``blk[index * stride + lane]`` as in st_lp.
 """
