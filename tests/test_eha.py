@@ -25,13 +25,13 @@ MARGIN = 1.05  # test bound = measured figure x 1.05
 # Measured at commit (calibrated.json; README "EHA"): held-out position RMSE [m] per fit run and held-out run.
 BASELINE_HELDOUT_M = {
     "eha_3_3": {"eha_1_4": 0.216e-3, "eha_5_2": 0.670e-3},
-    "eha_5_2": {"eha_1_4": 0.391e-3, "eha_3_3": 0.334e-3},
-    "eha_1_4+eha_5_2": {"eha_3_3": 0.284e-3},
+    "eha_5_2": {"eha_1_4": 0.390e-3, "eha_3_3": 0.333e-3},
+    "eha_1_4+eha_5_2": {"eha_3_3": 0.286e-3},
 }
 # ... and of the extended model: (position [m], p1 [Pa], p2 [Pa]) RMSE.
 EXTENDED_HELDOUT = {
-    "eha_5_2": {"eha_1_4": (0.341e-3, 3.24e5, 4.27e5), "eha_3_3": (0.296e-3, 5.71e5, 4.50e5)},
-    "eha_1_4+eha_5_2": {"eha_3_3": (0.257e-3, 10.21e5, 4.46e5)},
+    "eha_5_2": {"eha_1_4": (0.342e-3, 3.24e5, 4.27e5), "eha_3_3": (0.296e-3, 5.68e5, 4.49e5)},
+    "eha_1_4+eha_5_2": {"eha_3_3": (0.253e-3, 10.30e5, 4.46e5)},
 }
 
 
@@ -142,12 +142,12 @@ def test_recorded_causes_are_load_circuit_effects(cal):
     assert causes == {"eha_1_4": "load_circuit_leakage", "eha_3_3": "load_circuit_leakage",
                       "eha_5_2": "load_circuit_air", "eha_1_4+eha_5_2": "load_circuit_air"}
     for d in cal["diagnoses"].values():
-        assert d["gain_pct"] >= 15.0          # held-out cost J: 17.8 / 25.2 / 44.0 / 34.6 % measured
+        assert d["gain_pct"] >= 15.0          # held-out cost J: 18.0 / 25.2 / 44.0 / 36.7 % measured
 
 
 def test_live_diagnosis_heavy_run_names_load_gas(data_dir):
     """Live, the whole workflow: calibrated on eha_5_2, held out eha_3_3: verdict load_circuit_air, the extended
-    model's held-out position RMSE under the black box's and its baseline's (measured 0.296 vs 0.567 / 0.341 mm)."""
+    model's held-out position RMSE under the black box's and its baseline's (measured 0.296 vs 0.567 / 0.333 mm)."""
     r = D.diagnose_files([str(data_dir / "eha_5_2.csv")], [str(data_dir / "eha_3_3.csv")], max_effects=1)
     assert r["cause"] == "load_circuit_air"
     ext = r["extended"]["heldout"]["position_rmse_m"]
@@ -187,3 +187,18 @@ def test_reader_rejects_bad_file(tmp_path):
     bad.write_text("time_s,reference_m,position_m,p1_pa\n0,0,0,1\n0.001,0,0,1\n")
     with pytest.raises(Exception, match="bad.csv"):
         read_run(bad)
+
+
+@pytest.mark.parametrize("effect", ["none", "load_circuit_leakage", "load_circuit_air", "spool_deadband"])
+def test_synthetic_hidden_effect_is_found(effect, tmp_path):
+    """Synthetic runs from the model itself (synth.py: baseline away from the defaults, the bench's sensor offset,
+    noise and quantisation), calibrated at one load level and held out at another: the diagnosis names the
+    hidden effect (or "none" when there is none). Needs no shared data."""
+    from sims.models.eha import synth
+    fit_file, held_file = tmp_path / "fit.csv", tmp_path / "held.csv"
+    synth.make_run(fit_file, effect, 6000.0, 2000.0, seed=1)
+    synth.make_run(held_file, effect, 9500.0, 5000.0, seed=2)
+    r = D.diagnose_files([str(fit_file)], [str(held_file)], max_effects=1)
+    assert r["cause"] == effect
+    if effect != "none":
+        assert r["gain_pct"] >= 50.0      # measured 92 / 70 / 99 %

@@ -37,7 +37,8 @@ FIT_EVERY = 50            # residual sample every 50 steps = 10 ms
 WARMUP_S = 0.5
 POSITION_SCALE_M = 5e-5   # residual units: 0.05 mm of position ...
 PRESSURE_SCALE_PA = 1e5   # ... weighs as much as 1 bar of pressure
-ADOPT_MARGIN = 0.10       # an effect is adopted if it cuts the held-out position RMSE by >= 10 %
+ADOPT_MARGIN = 0.10       # an effect is adopted if it cuts the held-out cost J by >= 10 %
+NONE_RATIO = 2.5          # verdict "none" when the baseline's held-out J is within 2.5 x the noise alone (see diagnose())
 RUN_NAMES = ("eha_1_4", "eha_3_3", "eha_5_2")
 FIT_RUN = "eha_3_3"
 DEFAULT_OUT = Path(__file__).with_name("calibrated.json")
@@ -184,6 +185,17 @@ class Problem:
         idx = np.clip(np.round(t / np.median(np.diff(run.time_s))).astype(int), 0, run.time_s.size - 1)
         return {"position_m": run.position_m[idx], "p1_pa": run.p1_pa[idx], "p2_pa": run.p2_pa[idx]}
 
+    def noise_cost(self, parts: list[Part]) -> float:
+        """The scaled cost J that measurement noise alone gives: each channel's variance over the run's unloaded
+        rest window (``Run.rest``), in the fit's units, averaged over channels and parts."""
+        out = []
+        for part in parts:
+            run = self.runs[part.run]
+            sds = (np.std(run.position_m[run.rest]) / POSITION_SCALE_M, np.std(run.p1_pa[run.rest]) / PRESSURE_SCALE_PA,
+                   np.std(run.p2_pa[run.rest]) / PRESSURE_SCALE_PA)
+            out.append(float(np.mean(np.square(sds))))
+        return float(np.mean(out))
+
     def _per_run(self, parts, sets, every):
         sims = {}
         for part in parts:
@@ -316,15 +328,21 @@ def diagnose(problem: Problem, fit_parts: list[Part], held_parts: list[Part], ma
     Each round: every remaining candidate is scanned (batched), the best SCAN_FULL_FITS are fitted together
     with the baseline parameters, all are scored on the held-out parts by the mean scaled cost J (position
     in 0.05 mm, pressures in bar, the fit's own weighting). The best is adopted if it lowers the held-out J
-    by at least ADOPT_MARGIN; the verdict is the first adopted effect ("unexplained" if none).
+    by at least ADOPT_MARGIN; the verdict is the first adopted effect ("unexplained" if none). When the
+    baseline's held-out J is already within NONE_RATIO of what the measurement noise alone gives
+    (``Problem.noise_cost``), the verdict is "none" and no effect is tried: a correctly specified model
+    calibrated on one load level and scored on another leaves 1.9x the noise (synthetic runs of
+    ``synth.py`` without a hidden effect), every real diagnosis of the shared runs more than 5x.
     """
     base = fit(problem, fit_parts, [])
     base_score = heldout(problem, held_parts, [base["values"]])[0]
+    noise = problem.noise_cost(held_parts)
     log(f"  baseline: fit cost {base['cost']:.2f}, held-out position RMSE {base_score['position_rmse_m'] * 1e3:.3f} mm, "
-        f"pressure {base_score['pressure_rmse_pa'] / 1e5:.2f} bar, J {base_score['cost']:.2f}")
+        f"pressure {base_score['pressure_rmse_pa'] / 1e5:.2f} bar, J {base_score['cost']:.2f} (noise alone: {noise:.2f})")
     adopted, current, current_score = [], base, base_score
     rounds = []
-    while len(adopted) < max_effects:
+    explained = base_score["cost"] <= NONE_RATIO * noise
+    while not explained and len(adopted) < max_effects:
         remaining = [e for e in CANDIDATES if e not in adopted]
         scan = _scan_start(problem, fit_parts, current["values"], remaining)
         order = sorted(remaining, key=lambda e: scan[e][1])
@@ -355,7 +373,8 @@ def diagnose(problem: Problem, fit_parts: list[Part], held_parts: list[Part], ma
     return {"fit_parts": [p.label() for p in fit_parts], "heldout_parts": [p.label() for p in held_parts],
             "baseline": {"values": base["values"], "sd": base["sd"], "at_bound": base["at_bound"], "heldout": base_score},
             "extended": {"effects": adopted, "values": current["values"], "sd": current["sd"], "heldout": current_score},
-            "cause": adopted[0] if adopted else "unexplained", "rounds": rounds,
+            "cause": "none" if explained else adopted[0] if adopted else "unexplained", "rounds": rounds,
+            "noise_cost": noise, "none_ratio": NONE_RATIO,
             "gain_pct": 100.0 * (1.0 - current_score["cost"] / base_score["cost"]),
             "position_gain_pct": 100.0 * (1.0 - current_score["position_rmse_m"] / base_score["position_rmse_m"])}
 

@@ -36,6 +36,7 @@ REST_MARGIN_S = 0.2      # the rest window ends this long before the reference f
 MIN_REST_S = 0.5
 STEADY_AFTER_S = 0.5     # ramp samples this long after a move starts count as steady
 RAMP_SPEED_M_S = 5e-3    # |d reference / dt| above this is a ramp
+RATE_WINDOW_S = 0.02     # the reference rate is averaged over this window
 
 
 @dataclass
@@ -59,10 +60,15 @@ class Run:
                        supply_times=np.array([0.0, end]), supply_factor=np.ones(2),
                        dump_times=np.array([0.0, end]), dump_open=np.zeros(2))
 
+    def reference_rate(self) -> np.ndarray:
+        """d reference / dt [m/s], averaged over RATE_WINDOW_S: a set point in position counts steps every few samples."""
+        rate = np.gradient(self.reference_m, self.time_s)
+        n = max(int(round(RATE_WINDOW_S / float(np.median(np.diff(self.time_s))))), 1)
+        return np.convolve(rate, np.ones(n) / n, mode="same")
+
     def ramps(self, sign: int) -> np.ndarray:
         """Mask of steady ramp samples in one direction (+1 extension, -1 retraction)."""
-        rate = np.gradient(self.reference_m, self.time_s)
-        moving = sign * rate > RAMP_SPEED_M_S
+        moving = sign * self.reference_rate() > RAMP_SPEED_M_S
         starts = self.time_s[np.flatnonzero(np.diff(moving.astype(int)) == 1) + 1]
         steady = moving.copy()
         for t0 in starts:

@@ -65,7 +65,7 @@ def time_split(run: Run, path: str) -> float:
 
 def segments(run: Run) -> dict:
     """Masks of the test's segments from the reference (the signature of an effect shows in one of them)."""
-    rate = np.gradient(run.reference_m, run.time_s)
+    rate = run.reference_rate()
     ext = rate > RAMP_SPEED_M_S
     ret = rate < -RAMP_SPEED_M_S
     moving = np.abs(rate) > RAMP_SPEED_M_S
@@ -185,7 +185,9 @@ def diagnose_files(paths: list[str], holdout: list[str] = (), max_effects: int =
         "baseline": {**d["baseline"], "heldout_by_segment": by_segment.get("baseline", {})},
         "extended": {**d["extended"], "heldout_by_segment": by_segment.get("extended", {})},
         "cause": d["cause"],
-        "cause_meaning": C.WHAT.get(d["cause"], "structure left that no candidate removes by the margin"),
+        "cause_meaning": C.WHAT.get(d["cause"], {"none": "the baseline explains the held-out data within its noise"}.get(
+            d["cause"], "structure left that no candidate removes by the margin")),
+        "noise_cost": d["noise_cost"],
         "adopt_margin_pct": 100.0 * C.ADOPT_MARGIN,
         "rounds": d["rounds"],
         "gain_pct": d["gain_pct"],
@@ -214,7 +216,8 @@ def text(result: dict) -> str:
         L.append(f"   at the bound of its fitted range: {', '.join(b['at_bound'])}")
     h = b["heldout"]
     L.append(f"2. baseline on the held-out part: position RMSE {h['position_rmse_m'] * mm:.3f} mm, pressures "
-             f"{h['pressure_rmse_pa'] / 1e5:.2f} bar (mean of p1, p2); by segment:")
+             f"{h['pressure_rmse_pa'] / 1e5:.2f} bar (mean of p1, p2); cost J {h['cost']:.2f} against {result['noise_cost']:.2f} "
+             "from the sensors' noise alone (0.05 mm = 1 bar = 1 unit); by segment:")
     for name, s in b["heldout_by_segment"].items():
         L.append(f"   {name:18s} {s['seconds']:5.1f} s  position RMSE {s['position_rmse_m'] * mm:6.3f} mm (mean {s['position_mean_m'] * mm:+.3f})"
                  f"  p1 {s['p1_rmse_pa'] / 1e5:5.2f} bar  p2 {s['p2_rmse_pa'] / 1e5:5.2f} bar")
