@@ -211,10 +211,17 @@ def text(result: dict) -> str:
          f"  fitted: {', '.join(result['fit_parts'])}; held out: {', '.join(result['heldout_parts'])}"]
     L.append(f"0. the bar: black box (lag {bb['time_constant_s'] * 1e3:.1f} ms + dead time {bb['delay_s'] * 1e3:.1f} ms), "
              f"held-out position RMSE {bb['heldout_position_rmse_m'] * mm:.3f} mm (no pressures)")
+    ctl = result["controller"]
+    L.append("   controller: " + (ctl if isinstance(ctl, str) else
+             f"{ctl['controller_gain_cmd_m'] / 1e3:.0f} counts/mm, retraction x {ctl['controller_retract_gain_ratio']:.2f}, "
+             f"saturation {ctl['controller_saturation_cmd']:.0f} counts (from motor_cmd on the fitted part)"))
     L.append("1. calibrated baseline: " + ", ".join(f"{n} = {v:.3g} +- {b['sd'][n]:.2g}" for n, v in b["values"].items()))
     if b["at_bound"]:
         L.append(f"   at the bound of its fitted range: {', '.join(b['at_bound'])}")
     h = b["heldout"]
+    for which, sc in (("baseline", h), ("extended model", e["heldout"])):
+        if sc["failed"]:
+            L.append(f"   WARNING: the {which} failed numerically on a held-out part: its RMSE there is not a result")
     L.append(f"2. baseline on the held-out part: position RMSE {h['position_rmse_m'] * mm:.3f} mm, pressures "
              f"{h['pressure_rmse_pa'] / 1e5:.2f} bar (mean of p1, p2); cost J {h['cost']:.2f} against {result['noise_cost']:.2f} "
              "from the sensors' noise alone (0.05 mm = 1 bar = 1 unit); by segment:")
