@@ -68,7 +68,7 @@ CANDIDATES = {
     "transport_delay": {"command_delay_s": (0.01, 0.0, 0.3, (0.01, 0.04, 0.1))},
     "decalibration": {"sensor_offset_m": (1e-4, -2e-3, 2e-3, (-5e-4, -1e-4, 1e-4, 5e-4))},
     "load_circuit_air": {"load_gas_volume_m3": (5e-7, 0.0, 2e-5, (5e-7, 2e-6, 5e-6))},
-    "load_circuit_leakage": {"load_leakage_m3_s_pa": (2e-15, 0.0, 1e-12, (5e-15, 3e-14, 2e-13))},
+    "load_circuit_leakage": {"load_leakage_flow_gain": (2e-11, 0.0, 1e-8, (5e-11, 2e-10, 1e-9))},
 }
 WHAT = {
     "coulomb_friction": "Coulomb friction of the rod seals",

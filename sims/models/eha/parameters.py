@@ -86,9 +86,10 @@ PARAMETERS = [
     P("load_gas_volume_m3", "m^3", 0.0, 0.0, 5e-5,
       "free gas in the loading circuit at atmospheric pressure (isothermal): the load builds only once it is compressed",
       "extension load_circuit_air (off)", "extension"),
-    P("load_leakage_m3_s_pa", "m^3/(s Pa)", 0.0, 0.0, 1e-9,
-      "leakage of the loading circuit's trapped chamber (relief-valve seat), q = c p_load: the load relaxes at a hold",
-      "extension load_circuit_leakage (off)", "extension"),
+    P("load_leakage_flow_gain", "m^3/(s Pa^0.5)", 0.0, 0.0, 1e-8,
+      "leakage of the loading circuit's trapped chamber past its relief-valve seat, a sharp-edged orifice q = K sqrt(p_load) "
+      "(Merritt eq. 2-54): the load relaxes at a hold", "extension load_circuit_leakage (off)", "extension"),
+    P("load_leakage_transition_pa", "Pa", 1e4, 1e2, 1e6, "laminar/turbulent transition of that orifice", "numerical regularisation", "numerics"),
     P("load_limit_rate_1_s", "1/s", 2e3, 10.0, 1e6, "relaxation rate holding the load force at its relief limits", "numerical regularisation", "numerics"),
     # --- measurement chain ------------------------------------------------------------------------------
     P("command_delay_s", "s", 0.0, 0.0, 0.5, "dead time between the reference and the controller", "extension transport_delay (off)", "extension"),

@@ -43,6 +43,7 @@ from ...components.chamber import cavitation_floor_rate, chamber_pressure_rate
 from ...components.cylinder import chamber_volumes, end_stop_force, pressure_force
 from ...components.friction import friction_force
 from ...components.ih_converter import first_order_lag_rate
+from ...components.orifice import orifice_flow
 from ...components.smooth import clip, smooth_sign
 from ..servo.rhs import fault_level
 from .parameters import TABLE
@@ -184,11 +185,11 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     j_v = (dstop - dfr) * inv_m
 
     # --- load circuit: trapped-oil spring between the relief limits -------------------------------------
-    # dF/dt = k(F) (v - c_L F / A_L^2): the chamber of the loading cylinder that the motion compresses,
+    # dF/dt = k(F) (v - q_leak / A_L): the chamber of the loading cylinder that the motion compresses,
     # its oil (stiffness k_oil) in series with any free gas (isothermal, V_g at 1 bar abs; Merritt 1967
     # sec. 2.3 for the effective bulk modulus of oil with entrained air): the hydraulic compliance is
     # C = A_L^2 / k_oil + V_g p_atm / (p_L + p_atm)^2 [m^3/Pa] with p_L = |F| / A_L, so
-    # k(F) = A_L^2 / C [N/m]. c_L: the trapped chamber's leakage (q = c_L p_L) relaxes F at a hold.
+    # k(F) = A_L^2 / C [N/m]. q_leak: the trapped chamber's leakage past the relief seat relaxes F at a hold.
     rate = p(IX.load_limit_rate_1_s)
     hi = p(IX.load_extend_force_n)
     lo = -p(IX.load_retract_force_n)
@@ -201,9 +202,10 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
         k_load = 1.0 / (1.0 / k_oil + gas * ATMOSPHERE_PA / (p_abs * p_abs * area_l * area_l))
     else:
         k_load = k_oil
-    leak_rate = k_load * p(IX.load_leakage_m3_s_pa) / (area_l * area_l)  # [1/s]
-    f_f = k_load * v - leak_rate * f_load - rate * over
-    j_f = -leak_rate - (rate if (f_load > hi) | (f_load < lo) else 0.0)
+    # trapped-chamber leakage past the relief seat, an orifice on the load pressure p_L = F / A_L [m^3/s]
+    q_leak, dq_leak = orifice_flow(p(IX.load_leakage_flow_gain), f_load / area_l, p(IX.load_leakage_transition_pa))
+    f_f = k_load * (v - q_leak / area_l) - rate * over
+    j_f = -k_load * dq_leak / (area_l * area_l) - (rate if (f_load > hi) | (f_load < lo) else 0.0)
 
     f = (f_n, f_p1, f_p2, v, f_v, f_f)
     j = (-inv_tau, min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0), j_f)

@@ -37,7 +37,7 @@ TRUTH_BASELINE = {"motor_speed_per_cmd_rad_s": 0.105, "motor_time_constant_s": 0
                   "bulk_modulus_pa": 1.5e8, "makeup_conductance_m3_s_pa": 3e-11,
                   "controller_gain_cmd_m": 3.74e5, "controller_retract_gain_ratio": 0.74, "controller_saturation_cmd": 1256.0}
 # Hidden effect magnitudes: about what the shared runs give for them (README "EHA").
-EFFECTS = {"load_circuit_leakage": {"load_leakage_m3_s_pa": 3.5e-13},
+EFFECTS = {"load_circuit_leakage": {"load_leakage_flow_gain": 3e-10},
            "load_circuit_air": {"load_gas_volume_m3": 3e-6},
            "spool_deadband": {"motor_deadband_cmd": 150.0},
            "none": {}}
