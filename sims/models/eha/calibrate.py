@@ -3,18 +3,20 @@
 ``python -m sims.models.eha.calibrate [--data-dir ../shared/data/eha] [--out sims/models/eha/calibrated.json]``
 
 1. Black box (the bar): first-order lag + dead time from reference_m to position_m, two parameters
-   fitted by least squares, per run (in-sample) and fitted on one run and applied to the others.
-2. Baseline: the physical model's uncertain parameters (motor gain, lag and droop, pump slip, viscous
-   friction, load-circuit stiffness, effective bulk modulus; log-scaled) fitted by
-   ``scipy.optimize.least_squares`` on one run (position and both pressures), the finite-difference
-   Jacobian evaluated as one batched kernel call of n + 1 parameter sets per run.
-3. Diagnosis: for each candidate effect of the vocabulary the model expresses (kernel extensions,
-   off by default) the baseline parameters plus the effect's own are refitted on the fit run and
-   scored on the held-out runs (position RMSE). Greedy forward selection: the best candidate is
-   adopted if it lowers the held-out position RMSE by at least ``ADOPT_MARGIN`` (10 %); then the
-   remaining candidates are tried on top of it, and so on. The verdict is the first adopted effect.
-This is the workflow of `sims diagnose` (issue 7), done here for the eha model until that tool
-drives models with their own position loop (reference_m).
+   fitted by least squares on the fitted part and scored on the held-out part.
+2. Baseline: the physical model's uncertain parameters (``BASELINE``: motor gain, lag and droop, pump
+   slip, viscous friction, load-circuit stiffness, effective bulk modulus, makeup conductance; each on
+   a log scale within a stated factor of its table estimate) fitted by ``scipy.optimize.least_squares``
+   on position and both pressures, the finite-difference Jacobian one batched kernel call of n + 1
+   parameter sets per run.
+3. Diagnosis (``diagnose``): each candidate effect (``CANDIDATES``: kernel extensions, off in the
+   baseline) is scanned, refitted with the baseline parameters and scored on the held-out parts by the
+   scaled cost J; greedy forward selection adopts the best if it lowers the held-out J by at least
+   ``ADOPT_MARGIN`` (10 %), then tries the rest on top of it. The verdict is the first adopted effect,
+   ``none`` at the noise level, ``unexplained`` otherwise.
+Run as a module it does this for each of the shared runs (and one pair) fitted in turn, the others held
+out, and writes calibrated.json (the tests re-simulate its parameter sets). ``sims diagnose --model eha``
+(``diagnose.py``) runs the same functions on the files a user gives.
 """
 from __future__ import annotations
 

@@ -24,6 +24,7 @@ the one piece of information taken from a held-out run.
 from __future__ import annotations
 
 import base64
+import dataclasses
 import html
 import io
 import json
@@ -37,7 +38,6 @@ from ...traces import atomic_write_bytes
 from . import calibrate as C
 from .data import RAMP_SPEED_M_S, Run, controller_from_data, read_run
 
-SEGMENT_NAMES = ("extension ramp", "retraction ramp", "hold (extended)", "rest (retracted)")
 MOVE_THRESHOLD_M = 1e-5
 
 
@@ -75,9 +75,10 @@ def segments(run: Run) -> dict:
 
 
 def _controller(runs: list[Run], windows: list[np.ndarray]) -> dict:
+    """Controller gains identified on the fitted samples only (``data.controller_from_data``)."""
     if not any(np.isfinite(r.motor_cmd[w]).any() for r, w in zip(runs, windows)):
         return {}  # no motor_cmd column: the parameter table's controller defaults
-    clipped = [Run(**{**r.__dict__, "reference_m": r.reference_m[w], "position_m": r.position_m[w], "motor_cmd": r.motor_cmd[w]})
+    clipped = [dataclasses.replace(r, reference_m=r.reference_m[w], position_m=r.position_m[w], motor_cmd=r.motor_cmd[w])
                for r, w in zip(runs, windows)]
     return controller_from_data(clipped)
 
