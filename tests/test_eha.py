@@ -126,7 +126,9 @@ def test_extended_beats_baseline_and_black_box(problem, cal, fit_run):
     runs = list(EXTENDED_HELDOUT[fit_run])
     ext = _heldout(problem, d, d["extended"]["values"], runs)
     base = _heldout(problem, d, d["baseline"]["values"], runs)
-    bb = cal["black_box"][fit_run]["heldout_rmse_m"]
+    # the black box refitted here on the same run(s), not read back from calibrated.json
+    bb_fit = C.fit_black_box_parts(problem.runs, C.whole_runs(fit_run.split("+")))
+    bb = {n: C.black_box_rmse(problem.runs, C.Part(n), bb_fit) for n in runs}
     for name, (pos, p1, p2) in EXTENDED_HELDOUT[fit_run].items():
         assert ext[name]["position_rmse_m"] <= pos * MARGIN, name
         assert ext[name]["position_rmse_m"] < bb[name], name
@@ -135,14 +137,15 @@ def test_extended_beats_baseline_and_black_box(problem, cal, fit_run):
     assert gain >= 0.09
 
 
-def test_recorded_causes_are_load_circuit_effects(cal):
-    """The named cause on every fit configuration is one of the loading circuit's effects: gas (the dead zone and
-    stall at each move) where the heavy run is fitted, leakage (pressure decay at hold) from the lighter runs."""
-    causes = {k: d["cause"] for k, d in cal["diagnoses"].items()}
-    assert causes == {"eha_1_4": "load_circuit_leakage", "eha_3_3": "load_circuit_leakage",
-                      "eha_5_2": "load_circuit_air", "eha_1_4+eha_5_2": "load_circuit_air"}
-    for d in cal["diagnoses"].values():
-        assert d["gain_pct"] >= 15.0          # held-out cost J: 18.0 / 25.2 / 44.0 / 36.7 % measured
+def test_live_diagnosis_medium_run_names_load_leakage(data_dir):
+    """Live, the whole workflow on the lighter side: calibrated on eha_3_3, held out eha_1_4 and eha_5_2: verdict
+    load_circuit_leakage (the pressure decay at hold), held-out cost J gain >= 15 % (19.1 % measured). With the
+    heavy-run diagnosis below this is the README's 'the cause differs by load'."""
+    r = D.diagnose_files([str(data_dir / "eha_3_3.csv")], [str(data_dir / "eha_1_4.csv"), str(data_dir / "eha_5_2.csv")],
+                         max_effects=1)
+    assert r["cause"] == "load_circuit_leakage"
+    assert r["gain_pct"] >= 15.0
+    assert r["extended"]["heldout"]["pressure_rmse_pa"] < r["baseline"]["heldout"]["pressure_rmse_pa"]
 
 
 def test_live_diagnosis_heavy_run_names_load_gas(data_dir):

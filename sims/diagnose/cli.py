@@ -1,7 +1,6 @@
 """``sims diagnose``: registered in sims/cli.py with ``add_parser(sub)``."""
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -36,6 +35,11 @@ def cmd_diagnose(args) -> int:
     if args.holdout:
         raise InputError(f"--holdout: only for --model eha; for {args.model} repeat --data (the last file is held out)")
     result = diagnose(args.data, model=args.model, dt_s=args.dt, keep_traces=args.out is not None)
+    return _emit(args, result, write, text, to_json)
+
+
+def _emit(args, result: dict, write, text, to_json) -> int:
+    """Write the report files (``--out``) and print the text or JSON: the same for every model's diagnosis."""
     if args.out is not None:
         written = write(result, Path(args.out))
         if not args.json:
@@ -50,12 +54,7 @@ def _diagnose_eha(args) -> int:
         raise InputError("--dt: the eha diagnosis runs at the model's 0.2 ms step (sims.models.eha.calibrate.DT_S)")
     log = (lambda msg: print(msg, file=sys.stderr)) if not args.json else None
     result = eha.diagnose_files(args.data, args.holdout or [], log=log)
-    if args.out is not None:
-        written = eha.write(result, Path(args.out))
-        if not args.json:
-            print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
-    print(json.dumps(eha.public(result), indent=1, default=float) if args.json else eha.text(result))
-    return 0
+    return _emit(args, result, eha.write, eha.text, eha.to_json)
 
 
 def main(argv=None) -> int:

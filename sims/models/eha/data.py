@@ -39,6 +39,15 @@ RAMP_SPEED_M_S = 5e-3    # |d reference / dt| above this is a ramp
 RATE_WINDOW_S = 0.02     # the reference rate is averaged over this window
 
 
+def reference_profile(name: str, time_s: np.ndarray, reference_m: np.ndarray) -> Profile:
+    """A position reference as the model's command profile, sample for sample (command_ma = 4 + 16 reference / stroke)."""
+    end = float(time_s[-1])
+    return Profile(name=name, settings={}, duration_s=end, command_times=np.array(time_s, dtype=float),
+                   command_ma=4.0 + 16.0 * np.clip(reference_m / STROKE_M, 0.0, 1.0),
+                   supply_times=np.array([0.0, end]), supply_factor=np.ones(2),
+                   dump_times=np.array([0.0, end]), dump_open=np.zeros(2))
+
+
 @dataclass
 class Run:
     name: str
@@ -54,11 +63,7 @@ class Run:
     accumulator_pa: float
 
     def profile(self) -> Profile:
-        end = float(self.time_s[-1])
-        return Profile(name=self.name, settings={}, duration_s=end, command_times=self.time_s.copy(),
-                       command_ma=4.0 + 16.0 * np.clip(self.reference_m / STROKE_M, 0.0, 1.0),
-                       supply_times=np.array([0.0, end]), supply_factor=np.ones(2),
-                       dump_times=np.array([0.0, end]), dump_open=np.zeros(2))
+        return reference_profile(self.name, self.time_s, self.reference_m)
 
     def reference_rate(self) -> np.ndarray:
         """d reference / dt [m/s], averaged over RATE_WINDOW_S: a set point in position counts steps every few samples."""

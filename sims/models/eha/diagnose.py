@@ -205,6 +205,10 @@ def public(result: dict) -> dict:
     return {k: v for k, v in result.items() if not k.startswith("_")}
 
 
+def to_json(result: dict) -> str:
+    return json.dumps(public(result), indent=1, default=float)
+
+
 def text(result: dict) -> str:
     b, e, bb = result["baseline"], result["extended"], result["black_box"]
     mm = 1e3
@@ -306,7 +310,7 @@ def write(result: dict, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     png = figure_png(result)
     paths = [out / "diagnosis.json", out / "diagnosis.png", out / "report.html"]
-    atomic_write_bytes(paths[0], json.dumps(public(result), indent=1, default=float).encode())
+    atomic_write_bytes(paths[0], to_json(result).encode())
     atomic_write_bytes(paths[1], png)
     page = ("<!doctype html><html><head><meta charset='utf-8'><title>sims diagnose - eha</title>"
             "<style>body{font-family:sans-serif;max-width:1400px;margin:1em auto}pre{background:#f6f6f6;padding:1em;"

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ...profiles import Profile
 from ...simulate import metric_settings, run_kernel
 from . import calibrate as C
+from .data import reference_profile
 from .parameters import TABLE
 
 SAMPLE_DT_S = 1e-3
@@ -58,10 +58,7 @@ def make_run(out: Path, effect: str = "none", extend_load_n: float = 6000.0, ret
     if effect not in EFFECTS:
         raise ValueError(f"effect must be one of {', '.join(EFFECTS)}")
     t, ref = reference()
-    stroke = TABLE.by_name["stroke_m"].default
-    prof = Profile(name="synthetic", settings={}, duration_s=float(t[-1]), command_times=t,
-                   command_ma=4.0 + 16.0 * np.clip(ref / stroke, 0.0, 1.0), supply_times=np.array([0.0, t[-1]]),
-                   supply_factor=np.ones(2), dump_times=np.array([0.0, t[-1]]), dump_open=np.zeros(2))
+    prof = reference_profile("synthetic", t, ref)
     truth = {**TRUTH_BASELINE, **EFFECTS[effect], "load_extend_force_n": extend_load_n, "load_retract_force_n": retract_load_n}
     P = TABLE.build(1, truth)
     every = int(round(SAMPLE_DT_S / C.DT_S))
