@@ -1,15 +1,14 @@
 """`sims bench`: the figures the issues ask for, measured side by side in one run.
 
-st_lp on the consecutive-ramps test, every method at the loosest setting that still meets 0.1 % of stroke
-against a tight Radau reference (the core: the largest fixed step; LSODA: the largest rtol):
-- the vectorised core: ns per variant-step and variants per second for N variants;
+st_lp on the consecutive-ramps test, every method at the loosest tolerance that still meets 0.1 % of stroke
+against a tight Radau reference:
+- the vectorised core (error-controlled ROS2, sims.core.block_loop): variants per second for N variants,
+  steps taken, ns per variant-attempt;
 - solve_ivp(LSODA) per variant, (a) with the model's equations as plain Python (a child process with
   NUMBA_DISABLE_JIT=1: what a user writing the same model in Python gets) and (b) on the compiled rhs
   (the project's reference path), at the loosest tolerance that still meets 0.1 % of stroke;
 - numbalsoda (compiled LSODA called from Numba, in parallel) where installed;
-- the max position error of each against a tight Radau reference;
-- the kernel's operations per variant-step (divisions and square roots separately) and how far the
-  kernel is from this CPU's packed divide/sqrt throughput.
+- the max position error of each against a tight Radau reference.
 """
 from __future__ import annotations
 
@@ -37,27 +36,6 @@ def _perturbed(table, n, seed=1):
     return {k: table.by_name[k].default * (1 + s * rng.uniform(-1, 1, n)) for k, s in spread.items()}
 
 
-def cpu_limits(repeats: int = 20000) -> dict:
-    """This CPU's packed divide and sqrt throughput, ns per operation over all cores.
-
-    Measured with numpy's own SIMD loops (np.divide / np.sqrt on an L1-resident 4096-element
-    array, one core) and divided by the core count: the best the hardware does, independent of
-    how well Numba vectorised our kernel.
-    """
-    cores = os.cpu_count() or 1
-    a = np.random.rand(4096) + 1.0
-    b = np.random.rand(4096) + 1.0
-    out = np.empty_like(a)
-    res = {"cores": cores}
-    for name, op in (("div", lambda: np.divide(b, a, out=out)), ("sqrt", lambda: np.sqrt(a, out=out))):
-        op()
-        t0 = time.perf_counter()
-        for _ in range(repeats):
-            op()
-        res[f"ns_per_{name}"] = (time.perf_counter() - t0) / (repeats * a.size) * 1e9 / cores
-    return res
-
-
 def _child(job: dict) -> dict:
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
     proc = subprocess.run([sys.executable, "-m", "sims._bench_python"], input=json.dumps(job), capture_output=True,
@@ -82,28 +60,33 @@ def run_bench(variants: int = 10000, quick: bool = False, log=print) -> dict:
     t_eval = np.arange(0.0, prof.duration_s + 1e-9, 0.01)
     tight = [solve_reference("st_lp", c, prof, t_eval, method="Radau", rtol=1e-10, atol_scale=1e-11)[0][:, 0] for c in cols]
 
-    # --- vectorised core at the largest step that meets the accuracy target ----------------------------
+    # --- vectorised core at the loosest tolerance that meets the accuracy target --------------------------
     simulate("st_lp", PROFILE, n_variants=64, duration_s=0.05)  # compile / load cache outside the timing
-    steps = {}
-    for dt in (5e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4):  # each divides the 10 ms sample spacing
-        probe = simulate("st_lp", PROFILE, params=params[:, :n_ref], dt_s=dt, record=tuple(range(n_ref)), sample_rate_hz=100)
-        steps[dt] = _kernel_accuracy(probe, tight, n_ref, stroke)
-    dt = max(d for d, e in steps.items() if e <= ACCURACY_TARGET)
-    n_steps = int(round(prof.duration_s / dt))
+    errors = {}
+    for tol in (1e-3, 3e-4, 1e-4, 3e-5, 1e-5):
+        probe = simulate("st_lp", PROFILE, params=params[:, :n_ref], rtol=tol, atol=tol, record=tuple(range(n_ref)),
+                         sample_rate_hz=100)
+        errors[tol] = _kernel_accuracy(probe, tight, n_ref, stroke)
+        if errors[tol] <= ACCURACY_TARGET:
+            break
+    tol = max(t for t, e in errors.items() if e <= ACCURACY_TARGET)
     t0 = time.perf_counter()
-    res = simulate("st_lp", PROFILE, params=params, dt_s=dt, record=())
+    res = simulate("st_lp", PROFILE, params=params, rtol=tol, atol=tol, record=())
     kernel_s = time.perf_counter() - t0
-    ns_step = kernel_s / (variants * n_steps) * 1e9
+    steps = res.metrics.solver_steps_accepted.to_numpy()
+    rejected = res.metrics.solver_steps_rejected.to_numpy()
+    ns_step = kernel_s / (steps.sum() + rejected.sum()) * 1e9
     per_variant = kernel_s / variants
-    report["kernel"] = {"dt_s": dt, "steps": n_steps, "seconds": kernel_s, "ns_per_variant_step": ns_step,
-                        "variants_per_s": variants / kernel_s, "seconds_per_variant": per_variant,
-                        "failed": int((res.status != 0).sum()), "max_error_frac_stroke": steps[dt],
-                        "error_by_dt": {str(k): v for k, v in steps.items()}}
-    log(f"vectorised core, {PROFILE} ({prof.duration_s:g} s), {variants} variants at dt {dt * 1e3:g} ms (the largest step "
-        f"within {ACCURACY_TARGET * 100:g} % of stroke; errors by step: "
-        + ", ".join(f"{k * 1e3:g} ms {v * 100:.4f} %" for k, v in steps.items()) + ")")
-    log(f"  {kernel_s:.2f} s = {ns_step:.1f} ns/variant-step, {variants / kernel_s:,.0f} variants/s, "
-        f"{per_variant * 1e3:.3f} ms/variant, error {steps[dt] * 100:.4f} % of stroke against Radau rtol 1e-10")
+    report["kernel"] = {"rtol": tol, "atol": tol, "steps_median": float(np.median(steps)), "seconds": kernel_s,
+                        "ns_per_variant_attempt": ns_step, "variants_per_s": variants / kernel_s,
+                        "seconds_per_variant": per_variant, "failed": int((res.status != 0).sum()),
+                        "max_error_frac_stroke": errors[tol], "error_by_tolerance": {str(k): v for k, v in errors.items()}}
+    log(f"vectorised core, {PROFILE} ({prof.duration_s:g} s), {variants} variants at rtol = atol = {tol:g} (the loosest "
+        f"within {ACCURACY_TARGET * 100:g} % of stroke; errors: "
+        + ", ".join(f"{k:g} {v * 100:.4f} %" for k, v in errors.items()) + ")")
+    log(f"  {kernel_s:.2f} s, {variants / kernel_s:,.0f} variants/s, {per_variant * 1e3:.3f} ms/variant, median "
+        f"{np.median(steps):.0f} steps ({ns_step:.1f} ns per variant-attempt), error {errors[tol] * 100:.4f} % of stroke "
+        f"against Radau rtol 1e-10")
 
     # --- LSODA at the loosest tolerance meeting the accuracy target ---------------------------------
     chosen = None
@@ -145,17 +128,6 @@ def run_bench(variants: int = 10000, quick: bool = False, log=print) -> dict:
         log(f"--- {name} ---")
         report[name] = other.bench(log)
 
-    # --- operation counts and CPU limit ----------------------------------------------------------------
-    counts = _child({"job": "count", "model": "st_lp", "profile": PROFILE, "start_s": 1.5, "steps": 50})
-    limits = cpu_limits()
-    floor_ns = counts["div"] * limits["ns_per_div"] + counts["sqrt"] * limits["ns_per_sqrt"]
-    report["operations_per_variant_step"] = counts
-    report["cpu"] = {**limits, "div_sqrt_floor_ns_per_variant_step": floor_ns, "fraction_of_div_sqrt_limit": floor_ns / ns_step}
-    log(f"operations per variant-step: {counts['add']:.0f} add/sub, {counts['mul']:.0f} mul, {counts['div']:.0f} div, "
-        f"{counts['sqrt']:.0f} sqrt")
-    log(f"this CPU, all cores, packed: {limits['ns_per_div']:.3f} ns/div, {limits['ns_per_sqrt']:.3f} ns/sqrt -> "
-        f"div+sqrt alone need {floor_ns:.1f} ns/variant-step; the kernel takes {ns_step:.1f} "
-        f"({floor_ns / ns_step * 100:.0f} % of the time is the divider's floor)")
     return report
 
 
@@ -233,7 +205,7 @@ def bench_campaign(variants: int, log=print) -> dict:
         for repeat in range(2):
             t0 = time.perf_counter()
             for params in chunks:
-                run_kernel(c.model, params, prof, c.dt_s, settings)
+                run_kernel(c.model, params, prof, c.solver, settings)
             kernel_s = min(kernel_s, time.perf_counter() - t0)
             out = Path(tmp) / f"out{repeat}"
             c.output = out

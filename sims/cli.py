@@ -64,14 +64,24 @@ def cmd_simulate(args) -> int:
     if not out.parent.exists():
         raise InputError(f"--out: folder {out.parent} does not exist")
     profile = model.profiles.build_profile(args.profile, duration_s=args.duration, where="--profile")
-    result = simulate(model.name, profile, n_variants=1, overrides=overrides, dt_s=args.dt,
-                      sample_rate_hz=args.sample_rate, record=(0,))
+    if args.dt is not None and not (0 < args.dt <= 0.01):
+        raise InputError(f"--dt: must be in (0, 0.01] s, got {args.dt:g}")
+    for name in ("rtol", "atol"):
+        v = getattr(args, name)
+        if v is not None and not (0 < v < 0.1):
+            raise InputError(f"--{name}: must be in (0, 0.1), got {v:g}")
+    if args.solver == "reference":
+        if args.dt is not None or args.rtol is not None or args.atol is not None:
+            raise InputError("--solver reference: runs Radau at rtol 1e-9; --dt/--rtol/--atol do not apply")
+        return _simulate_reference(model, profile, overrides, args, out)
+    result = simulate(model.name, profile, n_variants=1, overrides=overrides, dt_s=args.dt, rtol=args.rtol,
+                      atol=args.atol, sample_rate_hz=args.sample_rate, record=(0,))
     if result.status[0] != 0:
         print(f"sims simulate: the variant failed numerically (state NaN/inf or out of bounds); no trace written",
               file=sys.stderr)
         return 1
     meta = {"model": model.name, "test": profile.name, "source": "actuator-fmea sims simulate",
-            "dt_s": result.dt_s, "overrides": overrides, "known": {model.stroke_parameter: float(result.params[model.table.names.index(model.stroke_parameter), 0])}}
+            "solver": result.solver.describe(), "overrides": overrides, "known": {model.stroke_parameter: float(result.params[model.table.names.index(model.stroke_parameter), 0])}}
     write_trace(out, result.traces[0], meta)
     m = result.metrics.iloc[0]
     if "tracking_error_max_m" in m:
@@ -79,6 +89,27 @@ def cmd_simulate(args) -> int:
     else:
         summary = ", ".join(f"{k} {m[k]:.4g}" for k in model.metric_names[:4])
     print(f"wrote {out} ({len(result.traces[0])} samples); {summary}")
+    return 0
+
+
+def _simulate_reference(model, profile, overrides, args, out) -> int:
+    """One variant by scipy's solve_ivp (Radau, rtol 1e-9) on the kernel's own rhs, in the same trace format."""
+    import numpy as np
+    import pandas as pd
+    from .traces import write_trace
+    rate = args.sample_rate or 2000.0
+    t = np.arange(int(np.floor(profile.duration_s * rate + 1e-9)) + 1) / rate
+    params = model.table.build(1, overrides)
+    out_values, info = model.solve_reference(model, params[:, 0], profile, t, method="Radau", rtol=1e-9, atol_scale=1e-10)
+    if not info["success"]:
+        print("sims simulate: the reference solver failed on this variant; no trace written", file=sys.stderr)
+        return 1
+    frame = pd.DataFrame(out_values, columns=list(model.output_names)).assign(time_s=t)
+    meta = {"model": model.name, "test": profile.name, "source": "actuator-fmea sims simulate --solver reference",
+            "solver": "scipy solve_ivp Radau rtol 1e-9", "overrides": overrides,
+            "known": {model.stroke_parameter: float(params[model.table.names.index(model.stroke_parameter), 0])}}
+    write_trace(out, frame, meta)
+    print(f"wrote {out} ({len(frame)} samples; reference solver, {info['nfev']} rhs evaluations)")
     return 0
 
 
@@ -107,7 +138,7 @@ def cmd_validate(args) -> int:
     from .campaign.schema import load_campaign
     c = load_campaign(args.file, samples=args.samples, output=args.out)
     print(f"{args.file}: valid. campaign '{c.name}' (hash {c.identity}): model {c.model}, profile {c.profile} "
-          f"({c.duration_s:g} s at dt {c.dt_s:g} s), {c.samples:,} variants in {c.n_chunks} chunks of {c.chunk_size}, "
+          f"({c.duration_s:g} s, {c.solver.describe()}), {c.samples:,} variants in {c.n_chunks} chunks of {c.chunk_size}, "
           f"{c.sampling} sampling over {len(dimensions(c))} dimensions, {len(c.tolerances)} tolerances, "
           f"faults: {', '.join(c.faults) or 'none'}, criteria: {', '.join(x.name for x in c.criteria) or 'none'}; "
           f"output {c.output}")
@@ -160,7 +191,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--duration", type=float, help="test duration [s] (default: the profile's own)")
     p.add_argument("--sample-rate", type=float, default=2000.0, help="trace sample rate [Hz] (default 2000)")
-    p.add_argument("--dt", type=float, help="integrator step [s] (default: the model's)")
+    p.add_argument("--rtol", type=float, help="relative tolerance of the error control (default 1e-4; sims.core.solver)")
+    p.add_argument("--atol", type=float, help="absolute tolerance, x each state's typical magnitude (default 1e-4)")
+    p.add_argument("--dt", type=float, help="a fixed integrator step [s] instead of error control (comparisons)")
+    p.add_argument("--solver", choices=("kernel", "reference"), default="kernel",
+                   help="kernel: the vectorised core; reference: scipy solve_ivp Radau at rtol 1e-9 on the same rhs")
     p.add_argument("--out", required=True, help="trace file (.csv or .parquet)")
     p.add_argument("--from-hopsan", metavar="PARAMS.csv",
                    help="servo only: parameters, step and cold start of a Hopsan Position Servo table "

@@ -7,6 +7,8 @@ import numpy as np
 import pandas as pd
 
 from .models import get_model
+from .core.solver import DEFAULT_ATOL, DEFAULT_RTOL, Solver
+from .core.tracking import DEFAULT_RECORD_DT_S
 from .parameters import InputError
 
 DEFAULT_BLOCK = 32
@@ -16,12 +18,17 @@ DEFAULT_BLOCK = 32
 class SimulationResult:
     model: str
     profile: object             # the model's profile object (sims.profiles.Profile for tracking models)
-    dt_s: float
+    solver: Solver              # error control (rtol, atol) or a fixed step
     params: np.ndarray          # (n_parameters, n_variants)
-    metrics: pd.DataFrame       # one row per variant, METRIC_NAMES columns + status
+    metrics: pd.DataFrame       # one row per variant, METRIC_NAMES columns, solver statistics, status
     status: np.ndarray          # 0 ok, 1 numerics_failed
     trace_time_s: np.ndarray    # (n_samples,)
     traces: dict                # variant index -> DataFrame of outputs
+
+    @property
+    def dt_s(self) -> float | None:
+        """The fixed step, or None under error control."""
+        return self.solver.fixed_dt_s
 
 
 def metric_settings(profile, overrides: dict | None = None, where: str = "metrics", model: str = "st_lp") -> np.ndarray:
@@ -29,49 +36,70 @@ def metric_settings(profile, overrides: dict | None = None, where: str = "metric
     return get_model(model).metric_settings(profile, overrides, where)
 
 
-def run_kernel(model_name: str, params: np.ndarray, profile, dt_s: float, settings: np.ndarray,
-               record: tuple = (), record_every: int = 1, block: int = DEFAULT_BLOCK):
-    """Low-level call of a model's kernel. Returns (metrics (N_METRICS, n), status (n,), record_cols, traces)."""
+def run_kernel(model_name: str, params: np.ndarray, profile, solver, settings: np.ndarray,
+               record: tuple = (), record_dt_s: float | None = None, block: int = DEFAULT_BLOCK):
+    """Low-level call of a model's kernel (sims.core.tracking.run_kernel for the tracking models).
+
+    Returns (metrics (N_METRICS, n), status (n,), record_cols, traces, step statistics)."""
     spec = get_model(model_name)
-    return spec.run_kernel(spec, params, profile, dt_s, settings, record, record_every, block)
+    return spec.run_kernel(spec, params, profile, solver, settings, record, record_dt_s, block)
 
 
-def _default_dt(spec, profile) -> float:
-    own = getattr(profile, "default_dt", None)
-    return own(spec.default_dt_s) if own else spec.default_dt_s
+def make_solver(spec, profile, rtol: float | None = None, atol: float | None = None, dt_s: float | None = None) -> Solver:
+    """The solver of a run: a fixed step if ``dt_s`` is given (or the model has no error control), else
+    error control at rtol/atol (defaults: sims.core.solver)."""
+    if dt_s is not None and (rtol is not None or atol is not None):
+        raise InputError("solver: give either a fixed step (dt) or tolerances (rtol/atol), not both")
+    if dt_s is not None:
+        if not (isinstance(dt_s, (int, float)) and 0 < dt_s <= 0.01):
+            raise InputError(f"dt: must be in (0, 0.01] s, got {dt_s!r}")
+        return Solver(fixed_dt_s=float(dt_s))
+    if not spec.error_control:
+        own = getattr(profile, "default_dt", None)
+        return Solver(fixed_dt_s=own(spec.default_dt_s) if own else spec.default_dt_s)
+    return Solver(rtol=DEFAULT_RTOL if rtol is None else float(rtol), atol=DEFAULT_ATOL if atol is None else float(atol))
 
 
 def simulate(model: str = "st_lp", profile="consecutive_ramps", n_variants: int = 1,
              overrides: dict | None = None, params: np.ndarray | None = None, duration_s: float | None = None,
-             dt_s: float | None = None, profile_settings: dict | None = None, record: tuple = (0,),
+             rtol: float | None = None, atol: float | None = None, dt_s: float | None = None,
+             profile_settings: dict | None = None, record: tuple = (0,),
              sample_rate_hz: float | None = None, metric_overrides: dict | None = None,
              block: int = DEFAULT_BLOCK) -> SimulationResult:
     """Simulate ``n_variants`` variants (defaults + ``overrides``, or a full ``params`` matrix).
 
-    ``overrides`` maps parameter names to a scalar or a per-variant array. Traces
-    of the variants in ``record`` are returned, decimated to ``sample_rate_hz``.
+    ``overrides`` maps parameter names to a scalar or a per-variant array. The integrator keeps each
+    variant's local error within ``rtol`` / ``atol`` (atol x each state's typical magnitude); ``dt_s``
+    asks for a fixed step instead (comparisons). Traces of the variants in ``record`` are sampled at
+    ``sample_rate_hz`` (default 2 kHz, the seed rig's rate; the fixed step's rate with ``dt_s``).
     """
     spec = get_model(model)
     prof = profile if not isinstance(profile, str) else spec.profiles.build_profile(profile, profile_settings, duration_s)
-    dt = float(dt_s or _default_dt(spec, prof))
-    if not (0 < dt <= 0.01):
-        raise InputError(f"dt: must be in (0, 0.01] s, got {dt:g}")
+    solver = make_solver(spec, prof, rtol, atol, dt_s)
     if params is None:
         if n_variants < 1:
             raise InputError(f"n_variants: must be >= 1, got {n_variants}")
         params = spec.table.build(n_variants, overrides)
-    record_every = 1
+    record_dt = None
     if sample_rate_hz:
-        ratio = 1.0 / (sample_rate_hz * dt)
-        record_every = max(1, int(round(ratio)))
-        if abs(ratio - record_every) > 1e-6 * ratio:
-            raise InputError(f"sample rate: {sample_rate_hz:g} Hz is not the step rate ({1 / dt:g} Hz) divided by a whole number")
+        if not (sample_rate_hz > 0 and np.isfinite(sample_rate_hz)):
+            raise InputError(f"sample rate: must be a finite number > 0 Hz, got {sample_rate_hz!r}")
+        record_dt = 1.0 / sample_rate_hz
+        if not solver.adaptive:
+            ratio = record_dt / solver.fixed_dt_s
+            if abs(ratio - round(ratio)) > 1e-6 * ratio or round(ratio) < 1:
+                raise InputError(f"sample rate: {sample_rate_hz:g} Hz is not the step rate ({1 / solver.fixed_dt_s:g} Hz) "
+                                 f"divided by a whole number")
     record = tuple(r for r in record if 0 <= r < params.shape[1])
-    metrics, status, cols, traces = run_kernel(model, params, prof, dt, metric_settings(prof, metric_overrides, model=model),
-                                               record, record_every, block)
+    metrics, status, cols, traces, stats = run_kernel(model, params, prof, solver,
+                                                      metric_settings(prof, metric_overrides, model=model),
+                                                      record, record_dt, block)
     df = pd.DataFrame(metrics.T, columns=list(spec.metric_names))
     df.insert(0, "variant", np.arange(params.shape[1]))
+    for name in ("steps_accepted", "steps_rejected", "error_estimate_max"):
+        df[f"solver_{name}"] = stats[name]
     df["status"] = np.where(status == 0, "ok", "numerics_failed")
-    t = np.arange(traces.shape[2]) * dt * record_every
+    step = record_dt or solver.fixed_dt_s or DEFAULT_RECORD_DT_S
+    t = np.arange(traces.shape[2]) * step
     out = {int(c): pd.DataFrame(traces[i].T, columns=list(spec.output_names)).assign(time_s=t) for i, c in enumerate(cols)}
-    return SimulationResult(model, prof, dt, params, df, status, t, out)
+    return SimulationResult(model, prof, solver, params, df, status, t, out)

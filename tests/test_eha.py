@@ -59,7 +59,7 @@ def test_registered_and_faults_act(problem):
     over = {**problem.controller, **run_conditions(run, 2e4)}
     P = spec.table.build(3, {**over, "fault_contamination_friction_severity": np.array([0.0, 1.0, 0.0]),
                              "fault_leakage_severity": np.array([0.0, 0.0, 1.0])})
-    m, status, _c, tr = run_kernel("eha", P, prof, C.DT_S, metric_settings(prof, model="eha"), (0, 1, 2), 10, 4)
+    m, status, _c, tr, _st = run_kernel("eha", P, prof, C.DT_S, metric_settings(prof, model="eha"), (0, 1, 2), 10 * C.DT_S, 4)
     assert (status == 0).all()
     # contamination friction (500 N at severity 1) raises the cap pressure on the extension ramp by F / A1
     t = np.arange(tr.shape[2]) * C.DT_S * 10

@@ -2,6 +2,8 @@
 import math
 
 import numpy as np
+
+from sims.core.solver import Solver
 import pytest
 from numba import set_num_threads
 
@@ -46,7 +48,7 @@ def test_fast_core_matches_stiff_reference_on_a_trip():
     ref, stats = solve_reference("st_lp", result.params[:, 0], result.profile, trace.time_s.to_numpy(),
                                  method="Radau", rtol=1e-9, atol_scale=1e-10)
     assert stats["success"]
-    assert result.dt_s == 2.5e-4  # the trip profile's own max_dt_s
+    assert result.solver.adaptive  # the default: error control, no fixed step
     assert np.max(np.abs(ref[:, 0] - trace.position_m.to_numpy())) < 0.001 * STROKE
     # Fail-safe: the spring closes the valve within the trip window.
     assert 0.0 < result.metrics.trip_closure_time_s[0] < 0.5
@@ -124,7 +126,7 @@ def _metrics_for(params, block=32, threads=None):
     prof = build_profile("consecutive_ramps", duration_s=6.0)
     if threads:
         set_num_threads(threads)
-    m, status, _c, _t = run_kernel("st_lp", params, prof, 5e-4, metric_settings(prof), (), 1, block)
+    m, status, _c, _t, _st = run_kernel("st_lp", params, prof, Solver(), metric_settings(prof), (), None, block)
     return m, status
 
 

@@ -63,10 +63,12 @@ def evaluate_chunk(c: Campaign, k: int) -> pd.DataFrame:
     params, cols = sample_chunk(c, start, stop)
     profile = spec.profiles.build_profile(c.profile, c.profile_settings, c.duration_s)
     settings = metric_settings(profile, c.metric_settings, model=c.model)
-    metrics, status, _cols, _tr = run_kernel(c.model, params, profile, c.dt_s, settings)
+    metrics, status, _cols, _tr, step_stats = run_kernel(c.model, params, profile, c.solver, settings)
     ok = status == 0
     for j, name in enumerate(spec.metric_names):
         cols[f"metric_{name}"] = metrics[j]
+    for name in ("steps_accepted", "steps_rejected", "error_estimate_max"):
+        cols[f"solver_{name}"] = step_stats[name]
     stroke = params[spec.table.names.index(spec.stroke_parameter)]
     failed = np.zeros(stop - start, dtype=bool)
 

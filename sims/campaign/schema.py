@@ -20,6 +20,7 @@ import yaml
 from scipy import stats
 
 from ..models import get_model
+from ..core.solver import DEFAULT_ATOL, DEFAULT_RTOL, Solver
 from ..parameters import InputError
 
 DISTRIBUTIONS = ("normal", "truncnormal", "uniform", "lognormal", "triangular")
@@ -228,7 +229,7 @@ class Campaign:
     profile: str
     profile_settings: dict
     duration_s: float
-    dt_s: float
+    solver: Solver
     samples: int
     seed: int
     sampling: str
@@ -254,8 +255,9 @@ class Campaign:
         return math.ceil(self.samples / self.chunk_size)
 
 
-TOP_KEYS = ("name", "description", "model", "parameters", "profile", "duration", "dt", "samples", "seed", "sampling",
+TOP_KEYS = ("name", "description", "model", "parameters", "profile", "duration", "solver", "samples", "seed", "sampling",
             "chunk_size", "tolerances", "faults", "criteria", "monitors", "output", "include", "fmea")
+SOLVER_KEYS = ("rtol", "atol", "dt")  # dt: a fixed step instead of error control (comparisons)
 FMEA_KEYS = ("item", "function", "mission_time_h", "occurrence_table", "detection_table", "action_priority_table")
 
 
@@ -316,9 +318,19 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         raise (where / "profile").error(f"unknown profile '{prof_name}'{hint}")
     duration = _number(spec["duration"], where / "duration", 0.0, 3600.0, strict_low=True) if "duration" in spec else None
     profile = model.profiles.build_profile(prof_name, prof_settings, duration, where=f"{where.file}: profile")
-    own_dt = getattr(profile, "default_dt", None)
-    default_dt = own_dt(model.default_dt_s) if own_dt else model.default_dt_s
-    dt = _number(spec.get("dt", default_dt), where / "dt", 0.0, 0.01, strict_low=True)
+    solver_spec = _mapping(spec.get("solver") or {}, where / "solver", SOLVER_KEYS)
+    solver_where = where / "solver"
+    if "dt" in solver_spec and ("rtol" in solver_spec or "atol" in solver_spec):
+        raise solver_where.error("give either a fixed step (dt) or tolerances (rtol/atol), not both")
+    if not model.error_control and ("rtol" in solver_spec or "atol" in solver_spec):
+        raise solver_where.error(f"model {model.name} runs a fixed step only (give solver.dt or nothing)")
+    if "dt" in solver_spec or not model.error_control:
+        own_dt = getattr(profile, "default_dt", None)
+        default_dt = own_dt(model.default_dt_s) if own_dt else model.default_dt_s
+        solver = Solver(fixed_dt_s=_number(solver_spec.get("dt", default_dt), solver_where / "dt", 0.0, 0.01, strict_low=True))
+    else:
+        solver = Solver(rtol=_number(solver_spec.get("rtol", DEFAULT_RTOL), solver_where / "rtol", 1e-12, 0.1),
+                        atol=_number(solver_spec.get("atol", DEFAULT_ATOL), solver_where / "atol", 0.0, strict_low=True))
 
     n = samples if samples is not None else spec["samples"]
     n_where = _Where("--samples") if samples is not None else where / "samples"
@@ -447,7 +459,7 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
 
     out = Path(output) if output is not None else Path(spec.get("output", f"results/{name}"))
     return Campaign(file=str(path), text=text, name=name, model=model.name, parameters=parameters, profile=prof_name,
-                    profile_settings=prof_settings, duration_s=profile.duration_s, dt_s=dt, samples=int(n), seed=seed,
+                    profile_settings=prof_settings, duration_s=profile.duration_s, solver=solver, samples=int(n), seed=seed,
                     sampling=sampling, chunk_size=chunk, tolerances=tolerances, faults=faults, criteria=criteria,
                     monitors=monitors, output=out, description=str(spec.get("description", "")), metric_settings=settings,
                     fmea=dict(fmea))

@@ -53,8 +53,8 @@ SETTING_NAMES = tuple(s[0] for s in SETTINGS)
 
 # Accumulator slots per lane (blk region after the states).
 (A_ERR_MAX, A_ERR_SQ, A_ERR_N, A_T10, A_T90, A_PEAK, A_LAST_OUT, A_SS_SUM, A_SS_N, A_TRIP, A_REV, A_LAST_SIGN,
- A_POS_ALARM, A_POS_SINCE, A_AUX_ALARM, A_AUX_SINCE, A_EXCEED, A_FINAL, A_FAILED) = range(19)
-N_ACCUMULATORS = 19
+ A_POS_ALARM, A_POS_SINCE, A_AUX_ALARM, A_AUX_SINCE, A_EXCEED, A_FINAL, A_FAILED, A_PREV_Y, A_PREV_AUX) = range(21)
+N_ACCUMULATORS = 21
 INF = math.inf
 
 
@@ -71,8 +71,34 @@ def reset_accumulators(blk, base, stride):
 
 
 @jit
-def _alarm(blk, base, stride, slot_alarm, slot_since, violated, t, delay):
-    """Delay-qualified alarm: latched at the first time the violation has lasted ``delay``."""
+def start(blk, base, stride, position_m, aux_deviation):
+    """Values at t = 0, the left end of the first step."""
+    blk[base + A_PREV_Y * stride] = position_m
+    blk[base + A_PREV_AUX * stride] = aux_deviation
+    blk[base + A_FINAL * stride] = position_m
+
+
+@jit
+def crossing(t0, t1, a0, a1, level):
+    """Time in [t0, t1] where the linear a(t) from a0 to a1 reaches ``level`` (t1 if it does not move)."""
+    if a1 == a0:
+        return t1
+    w = min(max((level - a0) / (a1 - a0), 0.0), 1.0)
+    return t0 + (t1 - t0) * w
+
+
+@jit
+def _above_since(t0, t1, a0, a1, level):
+    """First time in [t0, t1] at which the linear a(t) is above ``level`` (a1 > level assumed)."""
+    if a0 > level:
+        return t0
+    return crossing(t0, t1, a0, a1, level)
+
+
+@jit
+def alarm_at_sample(blk, base, stride, slot_alarm, slot_since, violated, t, delay):
+    """Delay-qualified alarm on samples of a fixed-step loop (camless): latched at the first sample at
+    which the violation has lasted ``delay``."""
     if violated:
         since = blk[base + slot_since * stride]
         if since < 0.0:
@@ -85,43 +111,87 @@ def _alarm(blk, base, stride, slot_alarm, slot_since, violated, t, delay):
 
 
 @jit
-def update(blk, base, stride, settings, t, holding, position_m, reference_m, stroke_m, velocity_m_s,
-           aux_measured, aux_expected):
-    """Advance every accumulator of one lane by one sample at time t."""
-    e = position_m - reference_m
-    ae = abs(e)
-    if t >= settings[S_START]:
-        if ae > blk[base + A_ERR_MAX * stride]:
-            blk[base + A_ERR_MAX * stride] = ae
-        blk[base + A_ERR_SQ * stride] += e * e
-        blk[base + A_ERR_N * stride] += 1.0
-        if ae > settings[S_EXCEED] * stroke_m and blk[base + A_EXCEED * stride] == INF:
-            blk[base + A_EXCEED * stride] = t
-        _alarm(blk, base, stride, A_POS_ALARM, A_POS_SINCE, ae > settings[S_POS_BAND] * stroke_m, t, settings[S_POS_DELAY])
-        _alarm(blk, base, stride, A_AUX_ALARM, A_AUX_SINCE, abs(aux_measured - aux_expected) > settings[S_AUX_BAND], t,
+def _alarm(blk, base, stride, slot_alarm, slot_since, t0, t1, a0, a1, band, delay):
+    """Delay-qualified alarm on a(t) = |deviation| > band, a linear over the step: latched at the
+    first time the violation has lasted ``delay`` (interpolated inside the step)."""
+    since = blk[base + slot_since * stride]
+    if a1 > band:
+        if since < 0.0:
+            since = _above_since(t0, t1, a0, a1, band)
+            blk[base + slot_since * stride] = since
+        if t1 >= since + delay and blk[base + slot_alarm * stride] == INF:
+            blk[base + slot_alarm * stride] = since + delay
+    else:
+        if since >= 0.0 and a0 > band:
+            t_out = crossing(t0, t1, a0, a1, band)  # the violation ended inside this step
+            if t_out >= since + delay and blk[base + slot_alarm * stride] == INF:
+                blk[base + slot_alarm * stride] = since + delay
+        blk[base + slot_since * stride] = -1.0
+
+
+@jit
+def update(blk, base, stride, settings, t0, t1, holding, position_m, ref0_m, ref1_m, stroke_m, velocity_m_s,
+           aux_deviation):
+    """Advance every accumulator of one lane over one accepted step [t0, t1].
+
+    Between the step's ends the measured position and the reference are taken as linear (the
+    integrator's dense output; its error is a quarter of the controlled error estimate, see
+    sims.core.block_loop): time integrals are exact for that, crossing and alarm times are
+    interpolated inside the step. ``position_m`` is the measured position at t1, the value at t0
+    is the one stored by the previous step; ``ref0_m`` / ``ref1_m`` the reference just after t0
+    and just before t1 (steps end on command jumps); ``aux_deviation`` |auxiliary - expected| at t1.
+    """
+    h = t1 - t0
+    y0 = blk[base + A_PREV_Y * stride]
+    y1 = position_m
+    e0 = y0 - ref0_m
+    e1 = y1 - ref1_m
+    aux0 = blk[base + A_PREV_AUX * stride]
+    if t0 >= settings[S_START] - 1e-12:  # metrics_start_s is an event: steps start on it
+        a0 = abs(e0)
+        a1 = abs(e1)
+        if a1 > blk[base + A_ERR_MAX * stride]:
+            blk[base + A_ERR_MAX * stride] = a1
+        if a0 > blk[base + A_ERR_MAX * stride]:
+            blk[base + A_ERR_MAX * stride] = a0
+        blk[base + A_ERR_SQ * stride] += h * (e0 * e0 + e0 * e1 + e1 * e1) / 3.0
+        blk[base + A_ERR_N * stride] += h
+        thr = settings[S_EXCEED] * stroke_m
+        if a1 > thr and blk[base + A_EXCEED * stride] == INF:
+            blk[base + A_EXCEED * stride] = _above_since(t0, t1, a0, a1, thr)
+        _alarm(blk, base, stride, A_POS_ALARM, A_POS_SINCE, t0, t1, a0, a1, settings[S_POS_BAND] * stroke_m,
+               settings[S_POS_DELAY])
+        _alarm(blk, base, stride, A_AUX_ALARM, A_AUX_SINCE, t0, t1, aux0, aux_deviation, settings[S_AUX_BAND],
                settings[S_AUX_DELAY])
-    if t >= settings[S_SS_START]:
-        blk[base + A_SS_SUM * stride] += e
-        blk[base + A_SS_N * stride] += 1.0
+    if t0 >= settings[S_SS_START] - 1e-12:
+        blk[base + A_SS_SUM * stride] += 0.5 * h * (e0 + e1)
+        blk[base + A_SS_N * stride] += h
     t_step = settings[S_STEP_T]
-    if t_step >= 0.0 and t > t_step:
+    if t_step >= 0.0 and t0 >= t_step - 1e-12:
         y_from = settings[S_STEP_FROM] * stroke_m
         y_to = settings[S_STEP_TO] * stroke_m
         span = y_to - y_from
         if span != 0.0:
-            progress = (position_m - y_from) / span
-            if progress >= 0.1 and blk[base + A_T10 * stride] == INF:
-                blk[base + A_T10 * stride] = t
-            if progress >= 0.9 and blk[base + A_T90 * stride] == INF:
-                blk[base + A_T90 * stride] = t
-            if progress - 1.0 > blk[base + A_PEAK * stride]:
-                blk[base + A_PEAK * stride] = progress - 1.0
-            if abs(position_m - y_to) > settings[S_SETTLE] * abs(span):
-                blk[base + A_LAST_OUT * stride] = t
+            g0 = (y0 - y_from) / span
+            g1 = (y1 - y_from) / span
+            if g1 >= 0.1 and blk[base + A_T10 * stride] == INF:
+                blk[base + A_T10 * stride] = t0 if g0 >= 0.1 else crossing(t0, t1, g0, g1, 0.1)
+            if g1 >= 0.9 and blk[base + A_T90 * stride] == INF:
+                blk[base + A_T90 * stride] = t0 if g0 >= 0.9 else crossing(t0, t1, g0, g1, 0.9)
+            if g1 - 1.0 > blk[base + A_PEAK * stride]:
+                blk[base + A_PEAK * stride] = g1 - 1.0
+            band = settings[S_SETTLE] * abs(span)
+            d0 = abs(y0 - y_to)
+            d1 = abs(y1 - y_to)
+            if d1 > band:
+                blk[base + A_LAST_OUT * stride] = t1
+            elif d0 > band:
+                blk[base + A_LAST_OUT * stride] = crossing(t0, t1, d0, d1, band)
     t_trip = settings[S_TRIP_T]
-    if t_trip >= 0.0 and t > t_trip and blk[base + A_TRIP * stride] == INF:
-        if position_m < settings[S_TRIP_CLOSED] * stroke_m:
-            blk[base + A_TRIP * stride] = t - t_trip
+    if t_trip >= 0.0 and t0 >= t_trip - 1e-12 and blk[base + A_TRIP * stride] == INF:
+        closed = settings[S_TRIP_CLOSED] * stroke_m
+        if y1 < closed:
+            blk[base + A_TRIP * stride] = (t0 if y0 < closed else crossing(t0, t1, y0, y1, closed)) - t_trip
     if holding > 0.5:
         v_th = settings[S_REV_V]
         sign = blk[base + A_LAST_SIGN * stride]
@@ -135,19 +205,21 @@ def update(blk, base, stride, settings, t, holding, position_m, reference_m, str
             blk[base + A_LAST_SIGN * stride] = -1.0
     else:
         blk[base + A_LAST_SIGN * stride] = 0.0
-    blk[base + A_FINAL * stride] = position_m
+    blk[base + A_FINAL * stride] = y1
+    blk[base + A_PREV_Y * stride] = y1
+    blk[base + A_PREV_AUX * stride] = aux_deviation
 
 
 @jit
-def finalize(blk, base, stride, settings, dt, t_end, out, col):
+def finalize(blk, base, stride, settings, t_end, out, col):
     """Write the METRICS of one lane into out[:, col] (NaN everywhere if the lane failed numerically)."""
     if blk[base + A_FAILED * stride] > 0.0:
         for k in range(N_METRICS):
             out[k, col] = math.nan
         return
-    n = blk[base + A_ERR_N * stride]
+    n = blk[base + A_ERR_N * stride]  # seconds of metric window integrated
     out[0, col] = blk[base + A_ERR_MAX * stride] if n > 0 else math.nan
-    out[1, col] = math.sqrt(blk[base + A_ERR_SQ * stride] / n) if n > 0 else math.nan
+    out[1, col] = math.sqrt(max(blk[base + A_ERR_SQ * stride], 0.0) / n) if n > 0 else math.nan
     t_step = settings[S_STEP_T]
     if t_step >= 0.0:
         t10 = blk[base + A_T10 * stride]
@@ -155,7 +227,7 @@ def finalize(blk, base, stride, settings, dt, t_end, out, col):
         out[2, col] = t90 - t10 if t90 < INF else INF
         last_out = blk[base + A_LAST_OUT * stride]
         # Still outside the band at the last sample: never settled within the test.
-        out[3, col] = INF if last_out >= t_end - 0.5 * dt else max(last_out + dt - t_step, 0.0)
+        out[3, col] = INF if last_out >= t_end - 1e-9 else max(last_out - t_step, 0.0)
         out[4, col] = max(blk[base + A_PEAK * stride], 0.0) * 100.0
     else:
         out[2, col] = math.nan

@@ -17,6 +17,9 @@ from scipy.integrate import solve_ivp
 from ..parameters import InputError
 from ..profiles import Profile, channel_value
 from . import metrics as M
+from .solver import Solver
+
+DEFAULT_RECORD_DT_S = 5e-4  # s: traces at the seed rig's 2 kHz unless asked otherwise
 
 # Metrics that only exist for some profiles (NaN otherwise): a criterion on them needs that profile.
 PROFILE_METRICS = {"rise_time_s": "step", "settling_time_s": "step", "overshoot_pct": "step", "trip_closure_time_s": "trip"}
@@ -51,21 +54,53 @@ def pad_columns(params: np.ndarray, block: int) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate([params, np.repeat(params[:, -1:], n_pad - n, axis=1)], axis=1))
 
 
-def run_kernel(spec, params: np.ndarray, profile: Profile, dt_s: float, settings: np.ndarray,
-               record: tuple = (), record_every: int = 1, block: int = 32):
-    """Call a tracking model's kernel. Returns (metrics (N_METRICS, n), status (n,), record_cols, traces)."""
+def kernel_events(profile: Profile, settings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted times every step lands on (profile breakpoints, markers, metric windows, hold bounds,
+    the end) and the flattened hold intervals."""
+    holds = np.array([b for iv in profile.hold_intervals for b in iv], dtype=np.float64)
+    marks = [settings[M.S_START], settings[M.S_SS_START], settings[M.S_STEP_T], settings[M.S_TRIP_T], profile.duration_s]
+    t = np.concatenate([profile.breakpoints(), holds, np.array(marks, dtype=np.float64)])
+    t = np.unique(t[(t > 0) & (t <= profile.duration_s)])
+    return np.ascontiguousarray(t), np.ascontiguousarray(holds)
+
+
+def as_solver(solver) -> Solver:
+    """A Solver, or a float taken as a fixed step [s] (the diagnosis and the fixed-step comparisons)."""
+    if isinstance(solver, Solver):
+        return solver
+    return Solver(fixed_dt_s=float(solver))
+
+
+def run_kernel(spec, params: np.ndarray, profile: Profile, solver, settings: np.ndarray,
+               record: tuple = (), record_dt_s: float | None = None, block: int = 32):
+    """Call a tracking model's kernel.
+
+    ``solver``: a sims.core.solver.Solver (or a float: a fixed step). Traces of the ``record``
+    variants are sampled every ``record_dt_s`` (default: the fixed step, else 0.5 ms, the seed rig's
+    2 kHz). Returns (metrics (N_METRICS, n), status (n,), record_cols, traces, stats) with stats a
+    DataFrame-ready dict of per-variant arrays: accepted and rejected steps, the largest accepted
+    normalised error estimate, idle lane-attempts.
+    """
+    solver = as_solver(solver)
     n = params.shape[1]
-    n_steps = int(round(profile.duration_s / dt_s))
-    cmd, sup, dmp, hold = profile.sample(dt_s, n_steps)
+    if record_dt_s is None:
+        record_dt_s = solver.fixed_dt_s or DEFAULT_RECORD_DT_S
+    n_samples = int(math.floor(profile.duration_s / record_dt_s + 1e-9)) + 1
     padded = pad_columns(params, block)
     record_cols = np.array(sorted(set(int(r) for r in record)), dtype=np.int64)
-    n_samples = n_steps // record_every + 1
-    traces = np.full((record_cols.size, len(spec.output_names), n_samples), np.nan)
+    traces = np.full((record_cols.size, len(spec.output_names), n_samples if record_cols.size else 1), np.nan)
     metrics_out = np.empty((len(spec.metrics), padded.shape[1]))
     status = np.zeros(padded.shape[1], dtype=np.int64)
-    spec.kernel.run_blocks(padded, cmd, sup, dmp, hold, settings, dt_s, n_steps, block,
-                           record_cols, record_every, traces, metrics_out, status)
-    return metrics_out[:, :n], status[:n], record_cols, traces
+    stats = np.zeros((4, padded.shape[1]))
+    events, holds = kernel_events(profile, settings)
+    f = np.ascontiguousarray
+    spec.kernel.run_blocks(padded, f(profile.command_times), f(profile.command_ma), f(profile.supply_times),
+                           f(profile.supply_factor), f(profile.dump_times), f(profile.dump_open), events, holds,
+                           np.ascontiguousarray(settings, dtype=np.float64), solver.vector(), float(profile.duration_s),
+                           block, record_cols, float(record_dt_s), traces, metrics_out, status, stats)
+    step_stats = {"steps_accepted": stats[0, :n].astype(np.int64), "steps_rejected": stats[1, :n].astype(np.int64),
+                  "error_estimate_max": stats[2, :n], "idle_attempts": stats[3, :n].astype(np.int64)}
+    return metrics_out[:, :n], status[:n], record_cols, traces, step_stats
 
 
 def make_rhs(spec, params_column: np.ndarray, profile: Profile, compiled: bool = True):

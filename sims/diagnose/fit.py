@@ -77,8 +77,8 @@ class Evaluator:
             if end < prof.duration_s - 1e-12:
                 prof = Profile(**{**prof.__dict__, "duration_s": end + 2 * self.dt_s})
             n = P.shape[1]
-            _m, status, _cols, tr = run_kernel(self.model, np.ascontiguousarray(P), prof, self.dt_s,
-                                               metric_settings(prof, model=self.model), tuple(range(n)), 1, _block(n))
+            _m, status, _cols, tr, _st = run_kernel(self.model, np.ascontiguousarray(P), prof, self.dt_s,
+                                               metric_settings(prof, model=self.model), tuple(range(n)), self.dt_s, _block(n))
             self.n_sim += n
             t_sim = np.arange(tr.shape[2]) * self.dt_s
             n_need = int(np.flatnonzero(mask)[-1]) + 1

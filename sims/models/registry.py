@@ -24,10 +24,11 @@ class ModelSpec:
     state_names: tuple
     output_names: tuple
     fault_families: tuple
-    default_dt_s: float
+    default_dt_s: float                    # the fixed step of --dt comparisons (and of models without error control)
     kernel: ModuleType                     # the model's compiled kernel module
     metrics: tuple = tracking_metrics.METRICS  # (name, unit, description) per online metric
     profiles: ModuleType = command_profiles  # module with PROFILE_NAMES and build_profile(name, settings, duration_s, where)
+    error_control: bool = True             # False: the model's kernel runs a fixed step only (camless)
     stroke_parameter: str = "stroke_m"     # what "N % stroke" thresholds refer to
     metric_settings: Callable = tracking.metric_settings      # (profile, overrides, where) -> settings vector
     metric_applicable: Callable = tracking.metric_applicable  # (metric, profile) -> None or why not

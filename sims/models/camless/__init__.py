@@ -20,6 +20,7 @@ MODEL = ModelSpec(
     output_names=rhs.OUTPUT_NAMES,
     fault_families=tuple(FAULT_FAMILIES),
     default_dt_s=1e-5,
+    error_control=False,
     kernel=kernel,
     metrics=metrics.METRICS,
     profiles=profiles,

@@ -213,9 +213,9 @@ def _update_metrics(blk, vo, ao0, settings, t, t_prev):
             measured = x + lift_offset
             band = settings[S_POS_BAND] * stroke
             off_position = (measured < stroke - band) if cmd > 0.5 else (measured > band)
-            core_metrics._alarm(blk, base, W8, AA_POS_ALARM, AA_POS_SINCE, off_position, t, settings[S_POS_DELAY])
+            core_metrics.alarm_at_sample(blk, base, W8, AA_POS_ALARM, AA_POS_SINCE, off_position, t, settings[S_POS_DELAY])
             low_hold = (cmd < 0.5) & (abs(blk[ao + AP_SUPPLY * W8] - p2) > settings[S_PRS_BAND])
-            core_metrics._alarm(blk, base, W8, AA_PRS_ALARM, AA_PRS_SINCE, low_hold, t, settings[S_PRS_DELAY])
+            core_metrics.alarm_at_sample(blk, base, W8, AA_PRS_ALARM, AA_PRS_SINCE, low_hold, t, settings[S_PRS_DELAY])
         blk[base + AA_X_PREV * W8] = x
         blk[base + AA_V_PREV * W8] = v
         blk[base + AA_ANGLE_PREV * W8] = ang

@@ -6,6 +6,8 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ...core.tracking import as_solver
+from ...parameters import InputError
 from . import kernel
 from .engine import TABLE1_PA
 
@@ -19,9 +21,19 @@ def pad_columns(params: np.ndarray, block: int) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate([params, np.repeat(params[:, -1:], n_pad - n, axis=1)], axis=1))
 
 
-def run_kernel(spec, params: np.ndarray, profile, dt_s: float, settings: np.ndarray, record: tuple = (),
-               record_every: int = 1, block: int = 32):
-    """Returns (metrics (N_METRICS, n), status (n,), record_cols, traces (n_rec, N_OUTPUTS, n_samples))."""
+def run_kernel(spec, params: np.ndarray, profile, solver, settings: np.ndarray, record: tuple = (),
+               record_dt_s: float | None = None, block: int = 32):
+    """Returns (metrics (N_METRICS, n), status (n,), record_cols, traces (n_rec, N_OUTPUTS, n_samples), stats).
+
+    The camless kernel has no error control yet (its own fixed-step loop): ``solver`` must carry a
+    fixed step (sims.simulate.make_solver gives it the model's default); traces every ``record_dt_s``,
+    a whole number of steps.
+    """
+    solver = as_solver(solver)
+    if solver.adaptive:
+        raise InputError("solver: the camless model runs a fixed step only (give solver.dt / --dt, or no solver)")
+    dt_s = solver.fixed_dt_s
+    record_every = 1 if record_dt_s is None else max(1, int(round(record_dt_s / dt_s)))
     n = params.shape[1]
     n_steps = int(round(profile.duration_s / dt_s))
     padded = pad_columns(params, block)
@@ -32,7 +44,10 @@ def run_kernel(spec, params: np.ndarray, profile, dt_s: float, settings: np.ndar
     status = np.zeros(padded.shape[1], dtype=np.int64)
     kernel.run_blocks(padded, profile.operating(), np.ascontiguousarray(TABLE1_PA), settings, dt_s, n_steps, block,
                       record_cols, record_every, traces, metrics_out, status)
-    return metrics_out[:, :n], status[:n], record_cols, traces
+    n_steps_taken = np.full(n, n_steps, dtype=np.int64)
+    stats = {"steps_accepted": n_steps_taken, "steps_rejected": np.zeros(n, dtype=np.int64),
+             "error_estimate_max": np.full(n, np.nan), "idle_attempts": np.zeros(n, dtype=np.int64)}
+    return metrics_out[:, :n], status[:n], record_cols, traces, stats
 
 
 def make_rhs(params_column: np.ndarray, profile, compiled: bool = True):

@@ -172,8 +172,8 @@ class Problem:
         prof = run.profile()
         n = P.shape[1]
         block = 4 if n <= 4 else 8 if n <= 16 else 16
-        _m, status, _c, tr = run_kernel("eha", np.ascontiguousarray(P), prof, DT_S, metric_settings(prof, model="eha"),
-                                        tuple(range(n)), every, block)
+        _m, status, _c, tr, _st = run_kernel("eha", np.ascontiguousarray(P), prof, DT_S, metric_settings(prof, model="eha"),
+                                        tuple(range(n)), every * DT_S, block)
         self.n_sim += n
         from . import MODEL
         t = np.arange(tr.shape[2]) * DT_S * every

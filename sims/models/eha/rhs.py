@@ -45,7 +45,7 @@ from ...components.friction import friction_force
 from ...components.ih_converter import first_order_lag_rate
 from ...components.orifice import orifice_flow
 from ...components.smooth import clip, smooth_sign
-from ..servo.rhs import fault_level
+from ...components.fault import fault_level, inverse_ramp
 from .parameters import TABLE
 
 IX = TABLE.index
@@ -68,7 +68,7 @@ N_OUTPUTS = len(OUTPUT_NAMES)
 
 @jit
 def _inv_ramp(r):
-    return 1.0 / r if r > 0.0 else 1e12
+    return inverse_ramp(r)
 
 
 @jit

@@ -62,7 +62,8 @@ def make_run(out: Path, effect: str = "none", extend_load_n: float = 6000.0, ret
     truth = {**TRUTH_BASELINE, **EFFECTS[effect], "load_extend_force_n": extend_load_n, "load_retract_force_n": retract_load_n}
     P = TABLE.build(1, truth)
     every = int(round(SAMPLE_DT_S / C.DT_S))
-    _m, status, _c, tr = run_kernel("eha", np.ascontiguousarray(P), prof, C.DT_S, metric_settings(prof, model="eha"), (0,), every, 4)
+    _m, status, _c, tr, _st = run_kernel("eha", np.ascontiguousarray(P), prof, C.DT_S, metric_settings(prof, model="eha"), (0,),
+                                     every * C.DT_S, 4)
     if status[0] != 0:
         raise RuntimeError("the truth simulation failed")
     from . import MODEL

@@ -20,6 +20,7 @@ equations.
 """
 import math
 
+from ...components.fault import fault_level, inverse_ramp
 from ...components._jit import jit
 from ...components.chamber import cavitation_floor_rate, chamber_pressure_rate
 from ...components.cylinder import chamber_volumes, end_stop_force, pressure_force
@@ -57,12 +58,6 @@ OUTPUT_NAMES = (
     "spool_command_m", "velocity_m_s", "q_a_m3s", "q_b_m3s", "relief_flow_m3s", "force_n", "command_ma",
 )
 N_OUTPUTS = len(OUTPUT_NAMES)
-
-
-@jit
-def fault_level(t, severity, onset_s, inv_ramp):
-    """Severity in effect at time t: 0 before onset, rising linearly over the ramp to ``severity``."""
-    return severity * min(max((t - onset_s) * inv_ramp, 0.0), 1.0)
 
 
 @jit
@@ -105,7 +100,7 @@ def derive(blk, lane, stride):
              IX.fault_leakage_ramp_s, IX.fault_decalibration_ramp_s)
     for k in range(5):
         r = p(ramps[k])
-        blk[base + (D_INV_RAMP + k) * stride] = 1.0 / r if r > 0.0 else 1e12
+        blk[base + (D_INV_RAMP + k) * stride] = inverse_ramp(r)
     blk[base + D_INV_MASS * stride] = 1.0 / p(IX.load_mass_kg)
     blk[base + D_INV_RELIEF_TAU * stride] = 1.0 / p(IX.relief_time_constant_s)
     blk[base + D_INV_STRIBECK * stride] = 1.0 / p(IX.friction_stribeck_velocity_m_s)

@@ -23,6 +23,7 @@ import math
 from ...components._jit import jit
 from ...components.chamber import cavitation_floor_rate, chamber_pressure_rate
 from ...components.cylinder import chamber_volumes, end_stop_force, piston_areas, pressure_force
+from ...components.fault import fault_level, inverse_ramp
 from ...components.friction import friction_force
 from ...components.ih_converter import first_order_lag_rate, ih_static_pressure
 from ...components.lever import lever_reflected_mass, lever_reflected_weight
@@ -82,7 +83,7 @@ def derive(blk, lane, stride):
              IX.fault_leakage_ramp_s, IX.fault_decalibration_ramp_s)
     for k in range(5):
         r = p(ramps[k])
-        blk[base + (D_INV_RAMP + k) * stride] = 1.0 / r if r > 0.0 else 1e12
+        blk[base + (D_INV_RAMP + k) * stride] = inverse_ramp(r)
     blk[base + D_INV_MASS * stride] = 1.0 / blk[base + D_MASS * stride]
     blk[base + D_INV_SPOOL_MASS * stride] = 1.0 / p(IX.spool_mass_kg)
     blk[base + D_INV_IH_TAU * stride] = 1.0 / p(IX.ih_time_constant_s)
@@ -91,12 +92,6 @@ def derive(blk, lane, stride):
     blk[base + D_INV_SMOOTHING * stride] = 1.0 / p(IX.friction_smoothing_velocity_m_s)
     blk[base + D_INV_ENGAGEMENT * stride] = 1.0 / p(IX.spring_engagement_m)
     blk[base + D_INV_SHUTTER_SPAN * stride] = 1.0 / p(IX.shutter_span_m)
-
-
-@jit
-def fault_level(t, severity, onset_s, inv_ramp):
-    """Severity in effect at time t: 0 before onset, rising linearly over the ramp to ``severity``."""
-    return severity * min(max((t - onset_s) * inv_ramp, 0.0), 1.0)
 
 
 @jit
@@ -165,13 +160,11 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     q_a -= dqa_ds * sag
     q_b -= dqb_ds * sag
 
-    # Trip dump valve, cap chamber to drain (dump_open is the same for all lanes: no divergence).
+    # Trip dump valve, cap chamber to drain.
     dump_gain = d(D_DUMP_GAIN) * dump_open
     transition = p(IX.orifice_transition_pressure_pa)
-    q_dump = 0.0
-    g_dump = 0.0
-    if dump_open > 0.0:
-        q_dump, g_dump = orifice_flow(dump_gain, p1 - p_tank, transition)
+    # Computed for every lane (zero gain when shut): lanes keep their own time, so a branch would diverge.
+    q_dump, g_dump = orifice_flow(dump_gain, p1 - p_tank, transition)
 
     # --- cylinder chambers (Merritt eq. 2-37; seed 001 eqs. 4-5) ---------------------------------------
     area_cap = d(D_AREA_CAP)

@@ -1,0 +1,52 @@
+"""What ``eha`` hands to the shared block loop (sims.core.block_loop): its Jacobian approximation
+and block solve, its monitor signals and event times. Physics: ``rhs.py``."""
+from ...components._jit import jit
+from ...core.ros2 import arrowhead_solve
+from .rhs import IX, N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, derive, initial_state, measured_position, numerically_sound, outputs, rhs
+
+# Typical magnitude of each state: the scale of atol and of the reference's atol.
+STATE_SCALE = (1e2, 1e5, 1e5, 1e-2, 1e-2, 1e3)
+STROKE_ROW = IX.stroke_m
+FAULT_ONSETS = (IX.fault_contamination_friction_onset_s, IX.fault_leakage_onset_s, IX.fault_decalibration_onset_s)
+FAULT_RAMPS = (IX.fault_contamination_friction_ramp_s, IX.fault_leakage_ramp_s, IX.fault_decalibration_ramp_s)
+
+
+@jit
+def w_factor(gh, j, c):
+    """W = I - gh A, A = the Jacobian diagonal plus the (p1, p2, v) arrowhead (sims.core.ros2)."""
+    return (1.0 / (1.0 - gh * j[0]), 1.0 / (1.0 - gh * j[1]), 1.0 / (1.0 - gh * j[2]), 1.0 - gh * j[4],
+            1.0 / (1.0 - gh * j[5]), -gh * c[0], -gh * c[1], -gh * c[2], -gh * c[3])
+
+
+@jit
+def w_solve(fac, r):
+    w0, ia1, ia2, a3, w5, w13, w23, w31, w32 = fac
+    x1, x2, x4 = arrowhead_solve(ia1, ia2, a3, w13, w23, w31, w32, r[1], r[2], r[4])
+    return (r[0] * w0, x1, x2, r[3], x4, r[5] * w5)
+
+
+@jit
+def project(blk, lane, stride, y):
+    return y
+
+
+@jit
+def monitor(blk, lane, stride, t, command_ma, supply_factor, s):
+    """(measured position [m], rod velocity [m/s], 0: the bench has no auxiliary monitor)."""
+    return (measured_position(blk, lane, stride, t, s[3]), s[4], 0.0)
+
+
+@jit
+def fault_events(blk, lane, stride):
+    """Onset and ramp end of each fault family [s] (the steps land on them)."""
+    def p(i):
+        return blk[i * stride + lane]
+    return (p(FAULT_ONSETS[0]), p(FAULT_ONSETS[0]) + p(FAULT_RAMPS[0]),
+            p(FAULT_ONSETS[1]), p(FAULT_ONSETS[1]) + p(FAULT_RAMPS[1]),
+            p(FAULT_ONSETS[2]), p(FAULT_ONSETS[2]) + p(FAULT_RAMPS[2]))
+
+
+@jit
+def command_delay(blk, lane, stride):
+    """The transport_delay extension's command delay [s] (0 in the baseline)."""
+    return blk[IX.command_delay_s * stride + lane]
