@@ -17,7 +17,8 @@ import pyarrow.parquet as pq
 from sims.campaign.run import code_version
 from sims.campaign.schema import parse_campaign
 from sims.parameters import InputError
-from sims.results import load, read_manifest
+from sims.results import load, verify
+from sims.strict import read_text
 
 from . import evidence as ev
 from . import figures
@@ -71,10 +72,10 @@ def _columns(folder: Path, manifest: dict) -> list[str]:
 def _campaign(folder: Path, frame: pd.DataFrame, manifest: dict):
     text = frame.attrs.get("campaign_yaml") or ""
     if not text and (folder / "_campaign.yaml").exists():
-        text = (folder / "_campaign.yaml").read_text()
+        text = read_text(folder / "_campaign.yaml", "campaign")
     if not text:
         raise InputError(f"{folder}: the results hold no campaign (no campaign_yaml metadata, no _campaign.yaml)")
-    original = Path(manifest.get("campaign_file", ""))
+    original = Path(str(manifest.get("campaign_file", "")))
     anchor = original if original.name and original.exists() else folder / "_campaign.yaml"
     return parse_campaign(text, anchor, samples=manifest.get("samples")), [original.parent, folder]
 
@@ -132,7 +133,7 @@ def _criticality(rows: list[dict]) -> pd.DataFrame:
 
 def build_report(folder: str | Path, make_figures: bool = True) -> Report:
     folder = Path(folder)
-    manifest = read_manifest(folder)
+    manifest, _paths, _complete = verify(folder)  # every listed chunk checked: a damaged folder is one line
     frame = load(folder, columns=_columns(folder, manifest))
     campaign, anchors = _campaign(folder, frame, manifest)
     sources = {k: resolve_table(k, campaign.fmea, anchors) for k in ("occurrence_table", "detection_table", "action_priority_table")}
@@ -151,7 +152,7 @@ def build_report(folder: str | Path, make_figures: bool = True) -> Report:
     report = Report(
         folder=str(folder), campaign_name=campaign.name, campaign_hash=str(manifest.get("campaign_hash", "")),
         hash_verified=campaign.identity == manifest.get("campaign_hash"), samples=int(manifest.get("samples", 0)),
-        variants_done=int(frame.attrs.get("variants_done", len(frame))), complete=bool(manifest.get("complete")),
+        variants_done=int(frame.attrs.get("variants_done", len(frame))), complete=bool(frame.attrs.get("complete")),
         results_code_version=str(manifest.get("code_version", "")), report_code_version=code_version(),
         generated=_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         n_ok=int(ok.sum()), n_numerics_failed=int((~ok).sum()), ctx=ctx, rows=rows, worksheet=worksheet_frame(rows),

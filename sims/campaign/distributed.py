@@ -18,9 +18,8 @@ import os
 import sys
 import time
 
-from .run import _Progress, _parquet_bytes, _write_manifest, chunk_file, evaluate_chunk, prepare_folder
+from .run import _Progress, _write_manifest, evaluate_chunk, prepare_folder, write_chunk
 from .schema import Campaign
-from ..traces import atomic_write_bytes
 
 THREADS_ENV = "SIMS_NUMBA_THREADS"
 
@@ -41,19 +40,17 @@ def _warm_up(model: str) -> float:
     return time.perf_counter() - t0
 
 
-def _chunk_task(c: Campaign, k: int, version: str) -> tuple[int, int]:
-    """Runs on a worker: sample, simulate, judge and write chunk k; returns (k, rows)."""
+def _chunk_task(c: Campaign, k: int, version: str) -> tuple[int, dict]:
+    """Runs on a worker: sample, simulate, judge and write chunk k; returns (k, its manifest entry)."""
     _set_threads()
-    frame = evaluate_chunk(c, k)
-    atomic_write_bytes(c.output / chunk_file(k), _parquet_bytes(frame, c, version))
-    return k, len(frame)
+    return k, write_chunk(c.output, c, version, k, evaluate_chunk(c, k))
 
 
 def run_campaign_dask(c: Campaign, workers: int | None = None, scheduler: str | None = None,
                       log=lambda msg: print(msg, file=sys.stderr), window: int | None = None) -> dict:
     from dask.distributed import Client, LocalCluster, as_completed
 
-    manifest = prepare_folder(c)
+    manifest = prepare_folder(c, log)
     todo = [k for k in range(c.n_chunks) if str(k) not in manifest["chunks"]]
     if not todo:
         log(f"{c.output}: campaign '{c.name}' already complete ({c.samples:,} variants); nothing to do")
@@ -88,11 +85,11 @@ def run_campaign_dask(c: Campaign, workers: int | None = None, scheduler: str | 
         interrupted = False
         try:
             for fut in futures:
-                k, rows = fut.result()
-                manifest["chunks"][str(k)] = {"file": chunk_file(k), "rows": rows}
+                k, entry = fut.result()
+                manifest["chunks"][str(k)] = entry
                 manifest["complete"] = len(manifest["chunks"]) == c.n_chunks
                 _write_manifest(c.output, manifest)
-                done += rows
+                done += entry["rows"]
                 progress.update(done, k, c.n_chunks)
                 if pending and not interrupted:
                     submit_next()
@@ -100,8 +97,8 @@ def run_campaign_dask(c: Campaign, workers: int | None = None, scheduler: str | 
             interrupted = True
             log("\ninterrupt: waiting for the chunks in flight (Ctrl-C again to abort them)")
             for fut in list(futures.futures):
-                k, rows = fut.result()
-                manifest["chunks"][str(k)] = {"file": chunk_file(k), "rows": rows}
+                k, entry = fut.result()
+                manifest["chunks"][str(k)] = entry
             manifest["complete"] = len(manifest["chunks"]) == c.n_chunks
             _write_manifest(c.output, manifest)
             log(f"stopped after {len(manifest['chunks'])} of {c.n_chunks} chunks; rerun the same command to resume")

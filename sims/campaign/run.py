@@ -8,9 +8,16 @@ Folder layout (``results/<name>/``)::
 
 A killed run loses at most the chunk in flight: a chunk exists only once its
 file is renamed into place, and the manifest is rewritten (also by rename)
-after each chunk. On restart, leftover temporary files are removed and chunk
-files missing from the manifest (killed between the two renames) are
-verified and adopted, so no chunk is ever duplicated or half-written.
+after each chunk. Every chunk file carries its campaign hash, chunk index,
+variant range and data checksum (``chunks.py``); the manifest lists each
+chunk's size and SHA-256. On restart the whole folder is verified before
+anything is written (``scan_folder``): chunks of this campaign at their place
+and intact are kept (or adopted, when a kill came between the chunk and the
+manifest), damaged ones (truncated, corrupted, a copy under another index) are
+recomputed, listed-but-missing ones rerun, a missing or corrupt manifest is
+rebuilt from the verified chunks, and a folder with another campaign's chunk or
+a foreign Parquet file is refused (one line, exit 2, nothing changed). Each
+action is reported in one line.
 """
 from __future__ import annotations
 
@@ -31,15 +38,13 @@ from .. import __version__
 from ..models import get_model
 from ..parameters import InputError
 from ..simulate import metric_settings, run_kernel
+from ..results import manifest_from_text
 from ..traces import atomic_write_bytes
+from .chunks import CHUNK_RE, chunk_bytes, chunk_file, chunk_range, inspect_chunk, sha256
 from .sampling import sample_chunk
 from .schema import OPERATORS, Campaign
 
 MANIFEST = "_manifest.json"  # leading "_": pyarrow (and pandas.read_parquet) skip it
-
-
-def chunk_file(k: int) -> str:
-    return f"chunk-{k:06d}.parquet"
 
 
 def code_version() -> str:
@@ -84,23 +89,138 @@ def evaluate_chunk(c: Campaign, k: int) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
-def _parquet_bytes(frame: pd.DataFrame, c: Campaign, version: str) -> bytes:
+def _parquet_bytes(frame: pd.DataFrame, c: Campaign, version: str, k: int) -> bytes:
     table = pa.Table.from_pandas(frame, preserve_index=False)
-    meta = dict(table.schema.metadata or {})
-    meta.update({b"campaign_yaml": c.text.encode(), b"campaign_hash": c.identity.encode(),
-                 b"campaign_name": c.name.encode(), b"code_version": version.encode(), b"model": c.model.encode()})
-    buf = io.BytesIO()
-    pq.write_table(table.replace_schema_metadata(meta), buf)
-    return buf.getvalue()
+    start, stop = chunk_range(k, c.chunk_size, c.samples)
+    return chunk_bytes(table, {"campaign_yaml": c.text, "campaign_hash": c.identity, "campaign_name": c.name,
+                               "code_version": version, "model": c.model, "chunk_index": k, "variant_start": start,
+                               "variant_stop": stop})
+
+
+def chunk_entry(k: int, data: bytes, rows: int) -> dict:
+    """The manifest's record of a written chunk: what a resume and a reader check the file against."""
+    return {"file": chunk_file(k), "rows": rows, "bytes": len(data), "sha256": sha256(data)}
+
+
+def write_chunk(folder: Path, c: Campaign, version: str, k: int, frame: pd.DataFrame) -> dict:
+    data = _parquet_bytes(frame, c, version, k)
+    atomic_write_bytes(folder / chunk_file(k), data)
+    return chunk_entry(k, data, len(frame))
 
 
 def _write_manifest(folder: Path, manifest: dict) -> None:
     atomic_write_bytes(folder / MANIFEST, json.dumps(manifest, indent=1).encode())
 
 
-def prepare_folder(c: Campaign) -> dict:
-    """Create or reopen the output folder; returns the manifest (chunks done so far)."""
+def _read_manifest_state(path: Path) -> tuple[dict | None, str]:
+    """(manifest, "") if the file is a well-formed manifest, else (None, why not)."""
+    if not path.exists():
+        return None, "missing"
+    try:
+        manifest = manifest_from_text(path.read_bytes(), path)
+    except InputError as exc:
+        return None, str(exc).replace(f"{path}: ", "")
+    except OSError as exc:
+        return None, f"unreadable ({exc.strerror})"
+    return manifest, ""
+
+
+def _new_manifest(c: Campaign, version: str) -> dict:
+    return {"campaign_name": c.name, "campaign_file": c.file, "campaign_hash": c.identity, "code_version": version,
+            "model": c.model, "samples": c.samples, "chunk_size": c.chunk_size, "n_chunks": c.n_chunks, "chunks": {},
+            "complete": False}
+
+
+def check_output_folder(folder: Path) -> None:
+    """--out must be a folder (or not exist yet) in a writable place: checked before any work."""
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"output folder {folder}: not writable (it is a file, not a folder)")
+    parent = folder
+    while not parent.exists():
+        if parent.parent == parent:
+            break
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"output folder {folder}: not writable ({parent} is a file, not a folder)")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"output folder {folder}: not writable (no write permission in {parent})")
+
+
+def scan_folder(c: Campaign, log=lambda msg: None) -> tuple[dict, list[str], bool]:
+    """Verify a results folder against campaign ``c`` without writing anything.
+
+    Returns (manifest of the verified chunks, log lines, whether the manifest on disk must be rewritten).
+    Raises InputError (one line) for a folder that holds another campaign's results or foreign files.
+    """
     folder = c.output
+    path = folder / MANIFEST
+    manifest, why = _read_manifest_state(path)
+    if manifest is not None and manifest.get("campaign_hash") != c.identity:
+        raise InputError(
+            f"{folder}: holds results of a different campaign (hash {manifest.get('campaign_hash')}, this file "
+            f"{c.identity}); use another --out folder or delete it")
+    listed = dict(manifest["chunks"]) if manifest is not None else {}
+    lines = []
+    files = {}
+    for f in sorted(folder.iterdir()):
+        m = CHUNK_RE.match(f.name)
+        if m:
+            files[int(m.group(1))] = f
+        elif f.suffix == ".parquet" and not f.name.startswith((".", "_")):
+            raise InputError(f"{f}: a Parquet file that is not a chunk of campaign '{c.name}' in its results folder "
+                             "(pandas.read_parquet(folder) would mix it in); move it out or use another --out")
+    verified, version, changed = {}, None, manifest is None
+    for k, f in sorted(files.items()):
+        if k >= c.n_chunks:
+            raise InputError(f"{f}: not a chunk of campaign '{c.name}' (it has {c.n_chunks} chunks); move it out "
+                             "or use another --out")
+        start, stop = chunk_range(k, c.chunk_size, c.samples)
+        entry = listed.get(str(k))
+        check = inspect_chunk(f, c.identity, k, start, stop, listed=entry if isinstance(entry, dict) else None)
+        if check.state == "foreign":
+            raise InputError(f"{f}: {check.reason}; refusing to mix results (move it out or use another --out)")
+        if check.state == "damaged":
+            lines.append(f"{f.name}: damaged ({check.reason}); it will be recomputed")
+            changed |= str(k) in listed
+            continue
+        verified[str(k)] = {"file": f.name, "rows": check.rows, "bytes": check.size, "sha256": check.sha256}
+        version = version or check.code_version
+        if str(k) not in listed:
+            if manifest is not None:
+                lines.append(f"{f.name}: finished but not in the manifest (killed before the manifest update); "
+                             "verified and adopted")
+            changed = True
+        elif listed[str(k)] != verified[str(k)]:
+            changed = True  # an entry of an older manifest format: rewritten with its size and checksum
+    for k in sorted(set(listed) - set(verified), key=lambda x: int(x) if x.isdigit() else -1):
+        if not (k.isdigit() and int(k) in files):
+            lines.append(f"{chunk_file(int(k)) if k.isdigit() else k}: listed in the manifest but missing; "
+                         "it will be recomputed")
+            changed = True
+    if manifest is None:
+        if verified or path.exists():
+            lines.insert(0, f"{path.name}: {why}; rebuilt from {len(verified)} verified chunk files")
+        manifest = _new_manifest(c, version or code_version())
+    manifest["chunks"] = dict(sorted(verified.items(), key=lambda kv: int(kv[0])))
+    complete = len(verified) == c.n_chunks
+    changed |= manifest.get("complete") != complete
+    manifest["complete"] = complete
+    return manifest, lines, changed
+
+
+def prepare_folder(c: Campaign, log=lambda msg: print(msg, file=sys.stderr)) -> dict:
+    """Create or reopen the output folder after verifying everything in it; returns the manifest.
+
+    Nothing is written (and nothing removed) before the whole folder has been verified: a
+    refusal leaves the folder exactly as it was.
+    """
+    folder = c.output
+    check_output_folder(folder)
+    fresh = not folder.exists()
+    if fresh:
+        manifest, lines, changed = _new_manifest(c, code_version()), [], True
+    else:
+        manifest, lines, changed = scan_folder(c)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         probe = folder / f".write-test-{os.getpid()}"
@@ -110,34 +230,12 @@ def prepare_folder(c: Campaign) -> dict:
         raise InputError(f"output folder {folder}: not writable ({exc.strerror})") from None
     for leftover in folder.glob(".*.tmp-*"):
         leftover.unlink()
-    path = folder / MANIFEST
-    if path.exists():
-        manifest = json.loads(path.read_text())
-        if manifest.get("campaign_hash") != c.identity:
-            raise InputError(
-                f"{folder}: holds results of a different campaign (hash {manifest.get('campaign_hash')}, this file "
-                f"{c.identity}); use another --out folder or delete it")
-    else:
-        if any(folder.glob("chunk-*.parquet")):
-            raise InputError(f"{folder}: has chunk files but no manifest; refusing to mix results")
-        manifest = {"campaign_name": c.name, "campaign_file": c.file, "campaign_hash": c.identity,
-                    "code_version": code_version(), "model": c.model, "samples": c.samples, "chunk_size": c.chunk_size,
-                    "n_chunks": c.n_chunks, "chunks": {}, "complete": False}
+    for line in lines:
+        log(f"{folder}: {line}")
+    if not (folder / "_campaign.yaml").exists():
         atomic_write_bytes(folder / "_campaign.yaml", c.text.encode())
+    if changed:
         _write_manifest(folder, manifest)
-    # Adopt chunk files renamed into place after the last manifest write (a kill between the two renames).
-    for f in sorted(folder.glob("chunk-*.parquet")):
-        k = int(f.stem.split("-")[1])
-        if str(k) not in manifest["chunks"]:
-            expected = min(c.chunk_size, c.samples - k * c.chunk_size)
-            try:
-                rows = pq.ParquetFile(f).metadata.num_rows
-            except Exception:  # noqa: BLE001 - unreadable means not a finished chunk
-                rows = -1
-            if rows == expected:
-                manifest["chunks"][str(k)] = {"file": f.name, "rows": rows}
-            else:
-                f.unlink()
     return manifest
 
 
@@ -166,7 +264,7 @@ class _Progress:
 
 def run_campaign(c: Campaign, log=lambda msg: print(msg, file=sys.stderr), max_chunks: int | None = None) -> dict:
     """Run (or resume) a campaign; returns the final manifest."""
-    manifest = prepare_folder(c)
+    manifest = prepare_folder(c, log)
     folder = c.output
     todo = [k for k in range(c.n_chunks) if str(k) not in manifest["chunks"]]
     if not todo:
@@ -191,8 +289,7 @@ def run_campaign(c: Campaign, log=lambda msg: print(msg, file=sys.stderr), max_c
             if stop["now"] or (max_chunks is not None and count >= max_chunks):
                 break
             frame = evaluate_chunk(c, k)
-            atomic_write_bytes(folder / chunk_file(k), _parquet_bytes(frame, c, version))
-            manifest["chunks"][str(k)] = {"file": chunk_file(k), "rows": len(frame)}
+            manifest["chunks"][str(k)] = write_chunk(folder, c, version, k, frame)
             manifest["complete"] = len(manifest["chunks"]) == c.n_chunks
             _write_manifest(folder, manifest)
             done += len(frame)
