@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from sims.parameters import InputError
+from sims.strict import decode, read_text
 
 TABLES = resources.files("fmea") / "tables"
 DEFAULT_TABLES = {
@@ -73,11 +74,20 @@ def _read_csv(path: str, text: str, required: tuple) -> tuple[list[dict], str]:
     comments = [ln[1:].strip() for ln in text.splitlines() if ln.lstrip().startswith("#")]
     body = "\n".join(ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#"))
     reader = csv.DictReader(io.StringIO(body))
-    header = [h.strip() for h in (reader.fieldnames or [])]
+    try:
+        header = [h.strip() for h in (reader.fieldnames or [])]
+    except csv.Error as exc:
+        raise InputError(f"{path}: not a CSV table ({exc})") from None
+    for h in header:
+        if header.count(h) > 1:
+            raise InputError(f"{path}: column '{h}' appears more than once")
     for col in required:
         if col not in header:
             raise InputError(f"{path}: missing column '{col}' (columns: {', '.join(header) or 'none'})")
-    rows = [{k.strip(): (v or "").strip() for k, v in r.items() if k is not None} for r in reader]
+    try:
+        rows = [{k.strip(): (v if isinstance(v, str) else "").strip() for k, v in r.items() if k is not None} for r in reader]
+    except csv.Error as exc:
+        raise InputError(f"{path}: not a CSV table ({exc})") from None
     if not rows:
         raise InputError(f"{path}: no rows")
     return rows, "\n".join(comments)
@@ -94,11 +104,13 @@ def _number(path: str, row: int, col: str, value: str, integer: bool = False) ->
 
 
 def _text(source) -> tuple[str, str]:
-    """(name for messages, text) of a path or a package resource."""
+    """(name for messages, text) of a path or a package resource: UTF-8, no NUL bytes, a file of sane size."""
+    if isinstance(source, Path):
+        return str(source), read_text(source, "rating table")
     try:
-        return str(source), source.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{source}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
+        return str(source), decode(source.read_bytes(), str(source))
+    except OSError as exc:
+        raise InputError(f"{source}: cannot read ({exc.strerror})") from None
 
 
 def load_rating_table(source, kind: str) -> RatingTable:
@@ -187,4 +199,7 @@ def resolve_table(key: str, fmea_spec: dict, anchors: list[Path]):
     for c in candidates:
         if c.is_file():
             return c
+    for c in candidates:
+        if c.is_dir():
+            raise InputError(f"{c}: is a folder, not a rating table (campaign fmea.{key})")
     raise InputError(f"campaign fmea.{key}: file {name} not found (looked in {', '.join(str(c) for c in candidates)})")

@@ -6,6 +6,7 @@ Simulated and measured traces are written and read by the same code: CSV
 """
 from __future__ import annotations
 
+import io
 import os
 from pathlib import Path
 
@@ -14,7 +15,11 @@ import pandas as pd
 import yaml
 
 from .parameters import InputError
+from .strict import decode, load_yaml, read_bytes, read_text
 
+MAX_TRACE_BYTES = 2 * 2**30  # a trace file larger than this is refused before it is parsed
+MAX_TIME_STEP_S = 0.05       # a rig trace is sampled at 20 Hz or faster: a larger median step means time is not in s
+MAX_POSITION_STROKES = 10.0  # |position| beyond this many strokes: not metres
 # Format column -> model output name.
 FORMAT_COLUMNS = {
     "time_s": "time_s",
@@ -34,11 +39,18 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write to a temporary file in the same folder, then rename: a reader never sees half a file."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:  # no temporary file left behind on any error path (disk full, --out a folder, Ctrl-C)
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        raise
 
 
 def trace_frame(trace: pd.DataFrame) -> pd.DataFrame:
@@ -73,22 +85,54 @@ def write_trace(path: str | Path, trace: pd.DataFrame, meta: dict) -> None:
     atomic_write_bytes(Path(str(path) + ".meta.yaml"), yaml.safe_dump(meta, sort_keys=False).encode())
 
 
-def read_trace(path: str | Path, required_command: bool = True, min_samples: int = 10) -> tuple[pd.DataFrame, dict]:
-    """Read and validate a trace file; bad files raise InputError naming file, column and row."""
+def read_trace(path: str | Path, required_command: bool = True, min_samples: int = 10,
+               stroke_m: float | None = None) -> tuple[pd.DataFrame, dict]:
+    """Read and validate a trace file; bad files raise InputError naming file, column and row.
+
+    With ``stroke_m`` the units are checked for plausibility too (position beyond 10 strokes: mm?)."""
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: file not found")
-    try:
-        frame = pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
-    except Exception as exc:  # noqa: BLE001 - any parser failure is a bad input file
-        raise InputError(f"{path}: cannot be read as {'Parquet' if path.suffix == '.parquet' else 'CSV'} ({exc.__class__.__name__})") from None
+    if path.is_dir():
+        raise InputError(f"{path}: is a folder, not a trace file")
+    if path.suffix == ".parquet":
+        read_bytes(path, "trace file", MAX_TRACE_BYTES)  # size check (and readability) before parsing
+        try:
+            frame = pd.read_parquet(path)
+        except Exception as exc:  # noqa: BLE001 - any parser failure is a bad input file
+            raise InputError(f"{path}: cannot be read as Parquet ({exc.__class__.__name__})") from None
+    else:
+        text = decode(read_bytes(path, "trace file", MAX_TRACE_BYTES), str(path)).removeprefix("\ufeff")
+        if "\x00" in text:
+            raise InputError(f"{path}: contains NUL bytes; not a CSV text file")
+        header = text.split("\n", 1)[0]
+        if "," not in header:
+            for sep, name in ((";", "';'"), ("\t", "tabs"), ("|", "'|'")):
+                if sep in header:
+                    raise InputError(f"{path}: columns separated by {name}; the measured-data format is comma-separated "
+                                     "CSV (shared/docs/measured-data.md)")
+        try:
+            frame = pd.read_csv(io.StringIO(text))
+        except Exception as exc:  # noqa: BLE001 - any parser failure is a bad input file
+            raise InputError(f"{path}: cannot be read as CSV ({exc.__class__.__name__}: {str(exc).splitlines()[0][:80] if str(exc) else ''})") from None
+    dup = [c for c in frame.columns if isinstance(c, str) and "." in c and c.rsplit(".", 1)[0] in frame.columns
+           and c.rsplit(".", 1)[1].isdigit()]
+    if dup:
+        raise InputError(f"{path}: column '{dup[0].rsplit('.', 1)[0]}' appears more than once")
     meta_path = Path(str(path) + ".meta.yaml")
     meta = {}
     if meta_path.exists():
-        try:
-            meta = yaml.safe_load(meta_path.read_text()) or {}
-        except yaml.YAMLError as exc:
-            raise InputError(f"{meta_path}: not valid YAML ({exc.__class__.__name__})") from None
+        meta = load_yaml(read_text(meta_path, "sidecar"), str(meta_path))
+        if meta is None:
+            meta = {}
+        if not isinstance(meta, dict):
+            raise InputError(f"{meta_path}: must be a mapping (model: ..., test: ..., known: {{...}}), got {type(meta).__name__}")
+        known = meta.get("known", {})
+        if known is not None and not isinstance(known, dict):
+            raise InputError(f"{meta_path}: known: must be a mapping of parameter values, got {type(known).__name__}")
+        for k, v in (known or {}).items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+                raise InputError(f"{meta_path}: known.{k}: must be a finite number, got {v!r}")
     for col in ("time_s", "position_m"):
         if col not in frame:
             raise InputError(f"{path}: missing required column '{col}'")
@@ -127,4 +171,16 @@ def read_trace(path: str | Path, required_command: bool = True, min_samples: int
             raise InputError(f"{path}: column 'command_frac', row {row}: {c[row - 2]:g} outside 0 ... 1")
     if len(frame) < min_samples:
         raise InputError(f"{path}: {len(frame)} samples, fewer than the {min_samples} needed")
+    if len(t) > 1:
+        step = float(np.median(steps))
+        if step > MAX_TIME_STEP_S:
+            raise InputError(f"{path}: column 'time_s': median sample step {step:g} s ({1 / step:g} Hz); a rig trace is "
+                             f"sampled at {1 / MAX_TIME_STEP_S:g} Hz or faster: is time in ms? (the format is in s)")
+    if stroke_m is not None:
+        pos = frame["position_m"].to_numpy(dtype=float)
+        worst = float(np.max(np.abs(pos)))
+        if worst > MAX_POSITION_STROKES * stroke_m:
+            row = int(np.argmax(np.abs(pos))) + 2
+            raise InputError(f"{path}: column 'position_m', row {row}: {worst:g} m is {worst / stroke_m:,.0f} strokes "
+                             f"({stroke_m:g} m); is position in mm? (the format is in m)")
     return frame, meta

@@ -21,6 +21,7 @@ from scipy import stats
 
 from ..models import get_model
 from ..parameters import InputError
+from ..strict import load_yaml, read_text, type_name
 
 DISTRIBUTIONS = ("normal", "truncnormal", "uniform", "lognormal", "triangular")
 SAMPLINGS = ("random", "lhs", "sobol")
@@ -46,8 +47,10 @@ class _Where:
 
 def _mapping(value, where: _Where, allowed: tuple, required: tuple = ()) -> dict:
     if not isinstance(value, dict):
-        raise where.error(f"must be a mapping, got {type(value).__name__}")
+        raise where.error(f"must be a mapping, got {type_name(value)}")
     for key in value:
+        if not isinstance(key, str):
+            raise (where / str(key)).error(f"a key must be a word, got {type_name(key)} {key!r}")
         if key not in allowed:
             close = difflib.get_close_matches(str(key), allowed, n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else f" (valid: {', '.join(allowed)})"
@@ -56,6 +59,29 @@ def _mapping(value, where: _Where, allowed: tuple, required: tuple = ()) -> dict
         if key not in value:
             raise where.error(f"missing required key '{key}'")
     return value
+
+
+def _dict(value, where: _Where) -> dict:
+    """A mapping of names (tolerances, faults, include parameters), or nothing."""
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise where.error(f"must be a mapping of names, got {type_name(value)}")
+    for key in value:
+        if not isinstance(key, str):
+            raise (where / str(key)).error(f"a name must be a word, got {type_name(key)} {key!r}")
+    return value
+
+
+def _parameter_value(table, name: str, value, where: str) -> float:
+    """A parameter override from a file: a real number (never true/false or quoted text), in range, not a fault."""
+    p = table.check_name(name, where)
+    if p.group == "fault":
+        raise InputError(f"{where}: fault parameters are set by the faults section (faults.<family>: probability, "
+                         "severity, onset), never as a fixed parameter")
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{where}: {name} must be a number, got {value!r}")
+    return table.check_value(name, value, where)
 
 
 def _number(value, where: _Where, low=-math.inf, high=math.inf, integer=False, strict_low=False) -> float:
@@ -155,8 +181,10 @@ class Onset:
 
 
 def _onset(value, where: _Where, duration: float) -> Onset:
-    if value == "at_start" or value is None:
+    if value is None or (isinstance(value, str) and value == "at_start"):
         return Onset(0.0, None, 0.0, "at_start")
+    if isinstance(value, str):
+        raise where.error(f"must be at_start, {{time_s: ...}} or {{drift: {{start_s, end_s}}}}, got {value!r}")
     spec = _mapping(value, where, ("time_s", "drift"))
     if len(spec) != 1:
         raise where.error("give exactly one of 'time_s' or 'drift' (or the word at_start)")
@@ -172,7 +200,7 @@ def _onset(value, where: _Where, duration: float) -> Onset:
         return Onset(t, None, 0.0, f"at t = {t:g} s")
     drift = _mapping(spec["drift"], where / "drift", ("start_s", "end_s"), ("start_s", "end_s"))
     a = _number(drift["start_s"], where / "drift" / "start_s", 0.0, duration)
-    b = _number(drift["end_s"], where / "drift" / "end_s", 0.0)
+    b = _number(drift["end_s"], where / "drift" / "end_s", 0.0, duration)
     if b <= a:
         raise (where / "drift").error(f"end_s ({b:g}) must be after start_s ({a:g})")
     return Onset(a, None, b - a, f"drifting from t = {a:g} s to full severity at {b:g} s")
@@ -204,18 +232,30 @@ class Criterion:
         return self.threshold * stroke_m if self.per_stroke else np.full_like(stroke_m, self.threshold)
 
 
-_PCT_STROKE = re.compile(r"^\s*([-+0-9.eE]+)\s*%\s*(of\s+)?stroke\s*$")
+_PCT_STROKE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*%\s*(of\s+)?stroke\s*$")
 
 
-def _threshold(value, where: _Where, metric: str) -> tuple[float, bool]:
+def _threshold(value, where: _Where, metric: str, low_pct: float = -100.0) -> tuple[float, bool]:
+    """A threshold as a number in the metric's unit, or as 'N % stroke' (N finite, within +-100 % of stroke)."""
     if isinstance(value, str):
         m = _PCT_STROKE.match(value)
         if not m:
             raise where.error(f"must be a number in the metric's unit or 'N % stroke', got {value!r}")
         if not metric.endswith("_m"):
             raise where.error(f"'% stroke' applies to position metrics (..._m), not to {metric}")
-        return float(m.group(1)) / 100.0, True
+        pct = _number(float(m.group(1)), where, low_pct, 100.0)
+        return pct / 100.0, True
     return _number(value, where), False
+
+
+def _threshold_range(value: float, where: _Where, unit: str, duration: float, stroke_max: float) -> None:
+    """A threshold the metric can reach (a criterion that can never fail is a silently wrong study)."""
+    if unit == "s" and not 0.0 <= value <= duration:
+        raise where.error(f"a time threshold must lie within the test [0, {duration:g}] s, got {value:g}")
+    if unit == "m" and abs(value) > stroke_max:
+        raise where.error(f"a position threshold must lie within +-{stroke_max:g} m (the largest stroke), got {value:g}")
+    if unit in ("1", "%") and value < 0.0:
+        raise where.error(f"must be >= 0, got {value:g}")
 
 
 @dataclass
@@ -261,54 +301,52 @@ FMEA_KEYS = ("item", "function", "mission_time_h", "occurrence_table", "detectio
 
 def load_campaign(path: str | Path, samples: int | None = None, output: str | Path | None = None) -> Campaign:
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise _Where(str(path)).error(f"cannot read ({exc.strerror})") from None
-    return parse_campaign(text, path, samples, output)
+    return parse_campaign(read_text(path, "campaign file"), path, samples, output)
 
 
 def parse_campaign(text: str, path: str | Path, samples: int | None = None, output: str | Path | None = None) -> Campaign:
     """Validate campaign text; ``path`` names it in errors and anchors relative includes."""
     path = Path(path)
     where = _Where(str(path))
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise where.error(f"not valid YAML{at}") from None
+    raw = load_yaml(text, where.file)
     if raw is None:
         raise where.error("empty file")
     spec = _mapping(raw, where, TOP_KEYS, ("name", "model", "profile", "samples"))
     name = spec["name"]
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
-        raise (where / "name").error("must be a word of letters, digits, '_', '-' or '.'")
-    model = get_model(str(spec["model"]), f"{where.file}: model")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}", name):
+        raise (where / "name").error("must be a word of letters, digits, '_', '-' or '.', starting with a letter or digit")
+    for key in ("model", "description", "output", "include"):
+        if key in spec and not isinstance(spec[key], str):
+            raise (where / key).error(f"must be text, got {type_name(spec[key])}")
+    model = get_model(spec["model"], f"{where.file}: model")
     table = model.table
 
     # `include`: parameter overrides from another file (e.g. the YAML written by `sims diagnose --out`).
     parameters = {}
     if "include" in spec:
-        inc_path = (path.parent / str(spec["include"])).resolve()
-        try:
-            inc = yaml.safe_load(inc_path.read_text()) or {}
-        except (OSError, yaml.YAMLError):
-            raise (where / "include").error(f"cannot read {inc_path} as YAML") from None
+        inc_path = (path.parent / spec["include"]).resolve()
+        if not inc_path.is_file():
+            raise (where / "include").error(f"{inc_path}: {'is a folder' if inc_path.is_dir() else 'file not found'}")
+        inc = load_yaml(read_text(inc_path, "include file"), str(inc_path)) or {}
         inc_params = inc.get("parameters", inc) if isinstance(inc, dict) else None
         if not isinstance(inc_params, dict):
             raise (where / "include").error(f"{inc_path} holds no parameter mapping")
-        for k, v in inc_params.items():
-            parameters[k] = table.check_value(k, v, f"{inc_path}: parameters.{k}")
-    for k, v in (_mapping(spec.get("parameters", {}) or {}, where / "parameters", tuple(table.names))).items():
-        parameters[k] = table.check_value(k, v, f"{where.file}: parameters.{k}")
+        inc_where = _Where(str(inc_path), "parameters" if "parameters" in inc else "")
+        for k, v in _dict(inc_params, inc_where).items():
+            parameters[k] = _parameter_value(table, k, v, f"{inc_path}: {(inc_where / k).path}")
+    for k, v in _dict(spec.get("parameters"), where / "parameters").items():
+        parameters[k] = _parameter_value(table, k, v, f"{where.file}: parameters.{k}")
 
     prof_spec = spec["profile"]
     if isinstance(prof_spec, str):
         prof_name, prof_settings = prof_spec, {}
     else:
         prof_spec = _mapping(prof_spec, where / "profile", ("name", "settings"), ("name",))
-        prof_name, prof_settings = prof_spec["name"], prof_spec.get("settings", {}) or {}
+        prof_name, prof_settings = prof_spec["name"], _dict(prof_spec.get("settings"), where / "profile" / "settings")
+        if not isinstance(prof_name, str):
+            raise (where / "profile" / "name").error(f"must be text, got {type_name(prof_name)}")
+        for key, value in prof_settings.items():
+            _number(value, where / "profile" / "settings" / key)
     profile_names = model.profiles.PROFILE_NAMES
     if prof_name not in profile_names:
         close = difflib.get_close_matches(str(prof_name), profile_names, n=1)
@@ -325,8 +363,8 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
     if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
         raise n_where.error(f"must be a positive integer, got {n!r}")
     seed = spec.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise (where / "seed").error(f"must be a non-negative integer, got {seed!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+        raise (where / "seed").error(f"must be an integer in [0, 2^63), got {seed!r}")
     sampling = spec.get("sampling", "random")
     if sampling not in SAMPLINGS:
         raise (where / "sampling").error(f"must be one of {', '.join(SAMPLINGS)}, got {sampling!r}")
@@ -336,7 +374,7 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
 
     nominal = {p.name: parameters.get(p.name, p.default) for p in table.parameters}
     tolerances = {}
-    for pname, dspec in (spec.get("tolerances") or {}).items():
+    for pname, dspec in _dict(spec.get("tolerances"), where / "tolerances").items():
         w = where / "tolerances" / pname
         p = table.by_name.get(pname)
         if p is None:
@@ -345,13 +383,15 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
             raise w.error("fault parameters are set by the faults section, not by tolerances")
         dist = _distribution(dspec, w)
         low, high = dist.support(nominal[pname])
+        if not (math.isfinite(low) and math.isfinite(high)):
+            raise w.error(f"the distribution gives non-finite values of {pname} ([{low:g}, {high:g}]); check its parameters")
         if low < p.min or high > p.max:
             raise w.error(f"drives {pname} to [{low:.4g}, {high:.4g}] {p.unit}, outside its allowed range "
                           f"[{p.min:g}, {p.max:g}]; narrow it or use truncnormal")
         tolerances[pname] = dist
 
     faults = {}
-    for family, fspec in (spec.get("faults") or {}).items():
+    for family, fspec in _dict(spec.get("faults"), where / "faults").items():
         w = where / "faults" / family
         if family not in model.fault_families:
             close = difflib.get_close_matches(str(family), model.fault_families, n=1)
@@ -368,7 +408,7 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
             fixed = _number(sev_spec, w / "severity")
             sev = Distribution("uniform", {"low": fixed, "high": fixed}, False)
         low, high = sev.support(0.0)
-        if low < 0.0 or high > 1.0:
+        if not (low >= 0.0 and high <= 1.0):  # also catches NaN
             raise (w / "severity").error(f"severity must lie within [0, 1], the distribution gives [{low:.4g}, {high:.4g}]")
         onset = _onset(fspec.get("onset", "at_start"), w / "onset", profile.duration_s)
         jam = fspec.get("jam", False)
@@ -378,12 +418,17 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
             raise (w / "jam").error("only spool_sticking can jam")
         occ = fspec.get("occurrence_per_hour")
         if occ is not None:
-            occ = _number(occ, w / "occurrence_per_hour", 0.0)
+            occ = _number(occ, w / "occurrence_per_hour", 0.0, 1.0)
         faults[family] = Fault(family, prob, sev, onset, jam, occ)
 
     criteria = []
     seen = set()
-    for i, cspec in enumerate(spec.get("criteria") or []):
+    criteria_spec = spec.get("criteria") or []
+    if not isinstance(criteria_spec, list):
+        raise (where / "criteria").error(f"must be a list of criteria (- {{name: ..., metric: ...}}), got {type_name(criteria_spec)}")
+    stroke_max = table.by_name[model.stroke_parameter].max if model.stroke_parameter in table.by_name else math.inf
+    units = {m[0]: m[1] for m in model.metrics}
+    for i, cspec in enumerate(criteria_spec):
         w = where / "criteria" / i
         cspec = _mapping(cspec, w, ("name", "metric", "op", "threshold", "abs", "effect", "severity"),
                          ("name", "metric", "threshold", "effect"))
@@ -395,6 +440,8 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         seen.add(cname)
         metric = cspec["metric"]
         metric_names = model.metric_names
+        if not isinstance(metric, str):
+            raise (w / "metric").error(f"must be a metric name, got {type_name(metric)}")
         if metric not in metric_names:
             close = difflib.get_close_matches(str(metric), metric_names, n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else f" (valid: {', '.join(metric_names)})"
@@ -403,9 +450,11 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         if why_not:
             raise (w / "metric").error(f"{metric} is not defined for profile {prof_name} ({why_not})")
         op = cspec.get("op", ">")
-        if op not in OPERATORS:
+        if not isinstance(op, str) or op not in OPERATORS:
             raise (w / "op").error(f"must be one of {', '.join(OPERATORS)}, got {op!r}")
         thr, per_stroke = _threshold(cspec["threshold"], w / "threshold", metric)
+        if not per_stroke:
+            _threshold_range(thr, w / "threshold", units.get(metric, ""), profile.duration_s, stroke_max)
         sev = cspec.get("severity")
         if sev is not None:
             sev = int(_number(sev, w / "severity", 1, 10, integer=True))
@@ -424,12 +473,17 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         band, per = _threshold(m["band"], where / "monitors" / "position_deviation" / "band", "x_m")
         if not per:
             raise (where / "monitors" / "position_deviation" / "band").error("give the band as 'N % stroke'")
+        if band <= 0:
+            raise (where / "monitors" / "position_deviation" / "band").error(f"must be > 0 % stroke, got {band * 100:g} %")
         settings["position_alarm_band"] = band
-        settings["position_alarm_delay_s"] = _number(m.get("delay_s", 0.2), where / "monitors" / "position_deviation" / "delay_s", 0.0)
+        settings["position_alarm_delay_s"] = _number(m.get("delay_s", 0.2), where / "monitors" / "position_deviation" / "delay_s",
+                                                     0.0, profile.duration_s)
     if "pressure_band" in monitors:
         m = _mapping(monitors["pressure_band"], where / "monitors" / "pressure_band", ("band_pa", "delay_s"), ("band_pa",))
-        settings["pressure_alarm_band_pa"] = _number(m["band_pa"], where / "monitors" / "pressure_band" / "band_pa", 0.0, strict_low=True)
-        settings["pressure_alarm_delay_s"] = _number(m.get("delay_s", 0.2), where / "monitors" / "pressure_band" / "delay_s", 0.0)
+        settings["pressure_alarm_band_pa"] = _number(m["band_pa"], where / "monitors" / "pressure_band" / "band_pa", 0.0, 1e9,
+                                                     strict_low=True)
+        settings["pressure_alarm_delay_s"] = _number(m.get("delay_s", 0.2), where / "monitors" / "pressure_band" / "delay_s",
+                                                     0.0, profile.duration_s)
     tracking = [c for c in criteria if c.metric == "tracking_error_max_m" and c.per_stroke]
     if tracking:
         settings["exceed_threshold"] = tracking[0].threshold
@@ -440,10 +494,10 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
 
     fmea = _mapping(spec.get("fmea") or {}, where / "fmea", FMEA_KEYS)
     if "mission_time_h" in fmea:
-        _number(fmea["mission_time_h"], where / "fmea" / "mission_time_h", 0.0, strict_low=True)
-    for key in ("occurrence_table", "detection_table", "action_priority_table"):
+        _number(fmea["mission_time_h"], where / "fmea" / "mission_time_h", 0.0, 1e7, strict_low=True)
+    for key in ("item", "function", "occurrence_table", "detection_table", "action_priority_table"):
         if key in fmea and not isinstance(fmea[key], str):
-            raise (where / "fmea" / key).error("must be a file path")
+            raise (where / "fmea" / key).error("must be a file path" if key.endswith("_table") else "must be text")
 
     out = Path(output) if output is not None else Path(spec.get("output", f"results/{name}"))
     return Campaign(file=str(path), text=text, name=name, model=model.name, parameters=parameters, profile=prof_name,

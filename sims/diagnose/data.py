@@ -140,7 +140,7 @@ def load_tests(paths: list[str], stroke_m: float) -> list[Test]:
         raise InputError("--data: at least one measured file is needed")
     tests = []
     for k, path in enumerate(paths):
-        frame, meta = read_trace(path, min_samples=MIN_SAMPLES)
+        frame, meta = read_trace(path, min_samples=MIN_SAMPLES, stroke_m=stroke_m)
         if "command_ma" in frame:
             cmd = frame["command_ma"].to_numpy(float)
         elif "command_frac" in frame:

@@ -112,16 +112,41 @@ def channel_values(times, values, t_array):
     return out
 
 
-def _resolve(value, settings: dict, where: str):
+MAX_PROFILE_S = 3600.0      # the longest test a profile may describe
+MAX_SINE_POINTS = 1_000_000  # breakpoints of a sine segment (cycles x SINE_POINTS_PER_CYCLE)
+# What each segment field may be: (low, high, low exclusive). Command fractions are 0 (4 mA) ... 1 (20 mA).
+FIELD_RANGES = {
+    "start": (0.0, 1.0, False), "hold": (0.0, MAX_PROFILE_S, False), "ramp.to": (0.0, 1.0, False),
+    "ramp.seconds": (0.0, MAX_PROFILE_S, True), "step": (0.0, 1.0, False), "sine.amplitude": (0.0, 0.5, False),
+    "sine.frequency_hz": (0.0, 1000.0, True), "sine.cycles": (0.0, 1e5, True), "supply.to": (0.0, 1.0, False),
+    "supply.seconds": (0.0, MAX_PROFILE_S, False), "trip.seconds": (0.0, MAX_PROFILE_S, False),
+}
+
+
+def _resolve(value, settings: dict, where: str, field: str | None = None, setting_where: str | None = None):
+    """A segment field's number: a literal or ``$setting``; range-checked against ``FIELD_RANGES[field]``.
+
+    An error names the setting (``profile.settings.ramp_s``) when the value came from one."""
+    name = where
     if isinstance(value, str) and value.startswith("$"):
         key = value[1:]
         if key not in settings:
             raise InputError(f"{where}: unknown profile setting '{key}'")
         value = settings[key]
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: must be a number, got {value!r}") from None
+        name = f"{setting_where}.settings.{key}" if setting_where else where
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{name}: must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError(f"{name}: must be finite, got {value!r}")
+    if field in FIELD_RANGES:
+        low, high, open_low = FIELD_RANGES[field]
+        what = {"start": "a command fraction (0 = 4 mA, 1 = 20 mA)", "ramp.to": "a command fraction (0 = 4 mA, 1 = 20 mA)",
+                "step": "a command fraction (0 = 4 mA, 1 = 20 mA)", "supply.to": "a supply factor (1 nominal, 0 dumped)"}
+        if (open_low and v <= low) or v < low or v > high:
+            rng = f"{'(' if open_low else '['}{low:g}, {high:g}]"
+            raise InputError(f"{name}: {v:g} outside {rng}{' for ' + what[field] if field in what else ''}")
+    return v
 
 
 def build_profile(name: str, settings: dict | None = None, duration_s: float | None = None,
@@ -139,9 +164,13 @@ def build_profile(name: str, settings: dict | None = None, duration_s: float | N
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             raise InputError(f"{where}.settings.{key}: unknown setting of profile {name}{hint}")
         merged[key] = v
+    raw = dict(merged)
+    for key in merged:
+        if not (isinstance(raw[key], str) and raw[key].startswith("$")):
+            merged[key] = _resolve(raw[key], raw, f"{where}.settings.{key}")
     for key in merged:
         merged[key] = _resolve(merged[key], merged, f"{where}.settings.{key}")
-    start = _resolve(spec.get("start", merged.get("start", 0.0)), merged, f"{where}.start")
+    start = _resolve(spec.get("start", merged.get("start", 0.0)), merged, f"{where}.start", "start", where)
     t = 0.0
     frac = start
     cmd = [(0.0, frac)]
@@ -154,36 +183,45 @@ def build_profile(name: str, settings: dict | None = None, duration_s: float | N
         w = f"{where}.segments[{k}]"
         (kind, arg), = seg.items()
         if kind == "hold":
-            dur = _resolve(arg, merged, w)
+            dur = _resolve(arg, merged, w, "hold", where)
             if frac == cmd[-1][1]:
                 holds.append((t + hold_settle_s, t + dur))
             t += dur
         elif kind == "ramp":
-            to = _resolve(arg["to"], merged, w)
-            t += _resolve(arg["seconds"], merged, w)
+            to = _resolve(arg["to"], merged, w, "ramp.to", where)
+            t += _resolve(arg["seconds"], merged, w, "ramp.seconds", where)
             frac = to
             cmd.append((t, frac))
         elif kind == "step":
-            to = _resolve(arg, merged, w)
+            to = _resolve(arg, merged, w, "step", where)
             if prof["step_time_s"] < 0:
                 prof.update(step_time_s=t, step_from_frac=frac, step_to_frac=to)
             cmd.append((t, frac))
             frac = to
             cmd.append((t, frac))
         elif kind == "sine":
-            amp = _resolve(arg["amplitude"], merged, w)
-            f_hz = _resolve(arg["frequency_hz"], merged, w)
-            cycles = _resolve(arg["cycles"], merged, w)
+            amp = _resolve(arg["amplitude"], merged, w, "sine.amplitude", where)
+            f_hz = _resolve(arg["frequency_hz"], merged, w, "sine.frequency_hz", where)
+            cycles = _resolve(arg["cycles"], merged, w, "sine.cycles", where)
+            if not (0.0 <= frac - amp and frac + amp <= 1.0):
+                raise InputError(f"{where}.settings.amplitude: a sine of {amp:g} about {frac:g} leaves the command range "
+                                 "0 ... 1 (4 ... 20 mA)")
+            if cycles / f_hz > MAX_PROFILE_S:
+                raise InputError(f"{where}.settings.cycles: {cycles:g} cycles at {f_hz:g} Hz last {cycles / f_hz:g} s, "
+                                 f"more than {MAX_PROFILE_S:g} s")
             n = int(round(cycles * SINE_POINTS_PER_CYCLE))
+            if n > MAX_SINE_POINTS:
+                raise InputError(f"{where}.settings.cycles: {cycles:g} cycles need {n:,} breakpoints (at most "
+                                 f"{MAX_SINE_POINTS:,})")
             cmd.append((t, frac))
             for i in range(1, n + 1):
                 tau = i / (SINE_POINTS_PER_CYCLE * f_hz)
                 cmd.append((t + tau, frac + amp * math.sin(2 * math.pi * f_hz * tau)))
             t += cycles / f_hz
         elif kind == "supply":
-            to = _resolve(arg["to"], merged, w)
+            to = _resolve(arg["to"], merged, w, "supply.to", where)
             sup.append((t, supply_now))
-            t_end = t + _resolve(arg["seconds"], merged, w)
+            t_end = t + _resolve(arg["seconds"], merged, w, "supply.seconds", where)
             sup.append((t_end, to))
             supply_now = to
             cmd.append((t, frac))
@@ -195,7 +233,7 @@ def build_profile(name: str, settings: dict | None = None, duration_s: float | N
             cmd.append((t, frac))
             frac = 0.0
             cmd.append((t, frac))
-            opening = _resolve(arg["seconds"], merged, w)
+            opening = _resolve(arg["seconds"], merged, w, "trip.seconds", where)
             sup.append((t, supply_now))
             sup.append((t + opening, 0.0))
             supply_now = 0.0
@@ -205,9 +243,12 @@ def build_profile(name: str, settings: dict | None = None, duration_s: float | N
             raise InputError(f"{w}: unknown segment kind '{kind}'")
         cmd.append((t, frac))
     natural = t
+    if natural > MAX_PROFILE_S:
+        raise InputError(f"{where}.settings: the profile lasts {natural:g} s with these settings, more than "
+                         f"{MAX_PROFILE_S:g} s")
     total = natural if duration_s is None else float(duration_s)
-    if total <= 0:
-        raise InputError(f"{where}: duration must be > 0 s, got {total:g}")
+    if not (0 < total <= MAX_PROFILE_S):
+        raise InputError(f"{where}: duration must be in (0, {MAX_PROFILE_S:g}] s, got {total:g}")
     if total > natural and holds and holds[-1][1] == natural:
         holds[-1] = (holds[-1][0], total)
     for series, last in ((cmd, frac), (sup, supply_now), (dmp, dmp[-1][1])):

@@ -70,10 +70,9 @@ def build_profile(name: str, settings: dict | None = None, duration_s: float | N
         merged[key] = value
     values = {}
     for key, value in merged.items():
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise InputError(f"{where}.settings.{key}: must be a number, got {value!r}") from None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(f"{where}.settings.{key}: must be a number, got {value!r}")
+        v = float(value)
         low, high = SETTING_LIMITS[key]
         if not (low <= v <= high):
             raise InputError(f"{where}.settings.{key}: {v:g} outside [{low:g}, {high:g}]")
@@ -82,8 +81,8 @@ def build_profile(name: str, settings: dict | None = None, duration_s: float | N
         raise InputError(f"{where}.settings.warmup_cycles: must be below cycles ({values['cycles']:g})")
     nominal = values["cycles"] * 120.0 / values["speed_rpm"] * DURATION_MARGIN
     duration = float(duration_s) if duration_s is not None else nominal
-    if not duration > 0:
-        raise InputError(f"{where}: duration must be > 0 s, got {duration:g}")
+    if not 0 < duration <= 3600.0:
+        raise InputError(f"{where}: duration must be in (0, 3600] s, got {duration:g}")
     return EngineProfile(name=name, settings=merged, duration_s=duration, throttle=values["throttle"],
                          speed_rpm=values["speed_rpm"], load_torque_per_cylinder_nm=values["load_torque_per_cylinder_nm"],
                          start_deg=values["start_deg"], cycles=values["cycles"], warmup_cycles=values["warmup_cycles"])

@@ -83,7 +83,7 @@ class Run:
 
 def read_run(path: str | Path) -> Run:
     """Read one measured EHA run (measured-data format with reference_m, position_m, p1_pa, p2_pa)."""
-    frame, _meta = read_trace(path, min_samples=1000)
+    frame, _meta = read_trace(path, min_samples=1000, stroke_m=STROKE_M)
     for col in ("reference_m", "p1_pa", "p2_pa"):
         if col not in frame:
             raise InputError(f"{path}: missing column '{col}' (the eha model needs the reference and both chamber pressures)")
