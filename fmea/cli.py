@@ -26,11 +26,14 @@ def _formats(text: str) -> tuple:
 def cmd_report(args) -> int:
     from .render import write_report
     from .report import build_report
+    from sims.guards import check_out_dir
     formats = _formats(args.format)
     t0 = time.perf_counter()
     folder = Path(args.folder)
-    report = build_report(folder)
     out = Path(args.out) if args.out else folder / "fmea_report"
+    if folder.is_dir():
+        check_out_dir(out)  # before the report is computed
+    report = build_report(folder)
     try:
         written = write_report(report, out, formats)
     except OSError as exc:

@@ -48,22 +48,23 @@ def cmd_simulate(args) -> int:
     from .models import get_model
     from .simulate import simulate
     from .traces import write_trace
+    from .guards import check_out_file, check_simulate, positive_finite
     model = get_model(args.model, "model")
+    positive_finite(args.dt, "--dt", "s", 0.01)  # 0 is refused, not read as "the default"
+    positive_finite(args.duration, "--duration", "s", 3600.0)
+    positive_finite(args.sample_rate, "--sample-rate", "Hz", 1e7)
+    check_out_file(args.out)  # before any work: kind, folder, writability
     if args.from_hopsan:
         if model.name != "servo":
             raise InputError(f"--from-hopsan: only for model servo, not {model.name}")
+        check_simulate(model, None, args)
         from .models.servo.hopsan import simulate_from_hopsan
         return simulate_from_hopsan(args.from_hopsan, args.set, args.out, dt_s=args.dt,
                                     duration_s=args.duration, sample_rate_hz=args.sample_rate)
     overrides = _parse_set(args.set, model.table)
-    if args.duration is not None and args.duration <= 0:
-        raise InputError(f"--duration: must be > 0 s, got {args.duration:g}")
-    if args.sample_rate is not None and args.sample_rate <= 0:
-        raise InputError(f"--sample-rate: must be > 0 Hz, got {args.sample_rate:g}")
     out = Path(args.out)
-    if not out.parent.exists():
-        raise InputError(f"--out: folder {out.parent} does not exist")
     profile = model.profiles.build_profile(args.profile, duration_s=args.duration, where="--profile")
+    check_simulate(model, profile, args)  # memory and disk of the trace, before allocating it
     result = simulate(model.name, profile, n_variants=1, overrides=overrides, dt_s=args.dt,
                       sample_rate_hz=args.sample_rate, record=(0,))
     if result.status[0] != 0:
@@ -105,19 +106,23 @@ def cmd_bench(args) -> int:
 def cmd_validate(args) -> int:
     from .campaign.sampling import dimensions
     from .campaign.schema import load_campaign
+    from .guards import check_campaign
     c = load_campaign(args.file, samples=args.samples, output=args.out)
+    est = check_campaign(c, args.max_memory_gb, args.max_disk_gb)
     print(f"{args.file}: valid. campaign '{c.name}' (hash {c.identity}): model {c.model}, profile {c.profile} "
           f"({c.duration_s:g} s at dt {c.dt_s:g} s), {c.samples:,} variants in {c.n_chunks} chunks of {c.chunk_size}, "
           f"{c.sampling} sampling over {len(dimensions(c))} dimensions, {len(c.tolerances)} tolerances, "
           f"faults: {', '.join(c.faults) or 'none'}, criteria: {', '.join(x.name for x in c.criteria) or 'none'}; "
-          f"output {c.output}")
+          f"output {c.output}; {est.text()}")
     return 0
 
 
 def cmd_run(args) -> int:
     from .campaign.run import run_campaign
     from .campaign.schema import load_campaign
+    from .guards import check_campaign
     c = load_campaign(args.file, samples=args.samples, output=args.out)
+    check_campaign(c, args.max_memory_gb, args.max_disk_gb)
     if args.workers is not None or args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"):
         from .campaign.distributed import run_campaign_dask
         manifest = run_campaign_dask(c, workers=args.workers, scheduler=args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"))
@@ -147,6 +152,12 @@ def cmd_summary(args) -> int:
     return 0
 
 
+def _budget_flags(p) -> None:
+    from .guards import DEFAULT_MAX_DISK_GB, DEFAULT_MAX_MEMORY_GB
+    p.add_argument("--max-memory-gb", type=float, help=f"refuse a run estimated to need more memory (default {DEFAULT_MAX_MEMORY_GB:g})")
+    p.add_argument("--max-disk-gb", type=float, help=f"refuse a run estimated to need more disk (default {DEFAULT_MAX_DISK_GB:g})")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineErrorParser(prog="sims", description="actuator-fmea simulation tool")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineErrorParser)
@@ -162,6 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sample-rate", type=float, default=2000.0, help="trace sample rate [Hz] (default 2000)")
     p.add_argument("--dt", type=float, help="integrator step [s] (default: the model's)")
     p.add_argument("--out", required=True, help="trace file (.csv or .parquet)")
+    _budget_flags(p)
     p.add_argument("--from-hopsan", metavar="PARAMS.csv",
                    help="servo only: parameters, step and cold start of a Hopsan Position Servo table "
                         "(shared/data/hopsan/*.params.csv); --set overrides on top")
@@ -170,6 +182,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file")
     p.add_argument("--samples", type=int)
     p.add_argument("--out")
+    _budget_flags(p)
     p.set_defaults(func=cmd_validate)
     p = sub.add_parser("run", help="run (or resume) a campaign into a Parquet results folder")
     p.add_argument("file")
@@ -178,6 +191,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue an interrupted run (also the default when the folder exists)")
     p.add_argument("--workers", type=int, help="run on a local Dask cluster of N worker processes")
     p.add_argument("--scheduler", help="submit to an existing Dask scheduler (tcp://HOST:PORT)")
+    _budget_flags(p)
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("summary", help="failure probabilities per fault family and criterion")
     p.add_argument("folder")

@@ -24,12 +24,14 @@ def add_parser(subparsers) -> None:
 def cmd_diagnose(args) -> int:
     from .core import diagnose
     from .report import text, to_json, write
-    if args.dt is not None and not (0 < args.dt <= 0.01):
+    if args.dt is not None and not (0 < args.dt <= 0.01):  # (NaN fails this test too)
         raise InputError(f"--dt: must be in (0, 0.01] s, got {args.dt:g}")
     if args.out is not None:
+        from ..guards import check_out_dir
         parent = Path(args.out).resolve().parent
         if not parent.exists():
             raise InputError(f"--out: folder {parent} does not exist")
+        check_out_dir(args.out)  # a file, or an unwritable place, is refused before the fit, not after it
     if args.model == "eha":  # a model with its own position loop, calibrated on real data (sims/models/eha/diagnose.py)
         return _diagnose_eha(args)
     if args.holdout:
