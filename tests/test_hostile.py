@@ -678,7 +678,7 @@ def test_rating_table(results, tmp_path, capsys, case, make, fragment):
 
 # ---- a handful as real processes: exit status and stderr as a shell sees them ----
 
-@pytest.mark.parametrize("case", ["alias_bomb", "deep_20000", "non_utf8"])
+@pytest.mark.parametrize("case", ["alias_bomb", "deep_20000", "non_utf8", "tol_lognormal_huge", "ramp_nan"])
 def test_subprocess(tmp_path, case):
     mutate = {c[0]: c[1] for c in CAMPAIGN_CASES}[case]
     text = mutate(CAMPAIGN)
@@ -695,6 +695,6 @@ def test_subprocess(tmp_path, case):
 def test_corpus_size():
     """The corpus holds at least 150 hostile inputs (every parametrised case above is one)."""
     n = (2 * len(CAMPAIGN_CASES) + len(INCLUDE_CASES) + len(CLI_RUN_CASES) + 4 + len(SIM_CASES) + 5 + 1
-         + len(TRACE_CASES) + len(SIDECAR_CASES) + 11 + 2 * len(FOLDER_CASES) + 6 + 4 + len(TABLE_CASES) + 3)
+         + len(TRACE_CASES) + len(SIDECAR_CASES) + 11 + 2 * len(FOLDER_CASES) + 6 + 4 + len(TABLE_CASES) + 5)
     print(f"hostile corpus: {n} inputs")
     assert n >= 150

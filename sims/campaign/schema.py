@@ -130,7 +130,8 @@ class Distribution:
         return nominal * (1.0 + x) if self.relative else x
 
     def support(self, nominal: float) -> tuple[float, float]:
-        v = self.ppf(np.array([U_CLIP, 1 - U_CLIP]), nominal)
+        with np.errstate(all="ignore"):  # an overflowing distribution gives inf, refused by the caller
+            v = self.ppf(np.array([U_CLIP, 1 - U_CLIP]), nominal)
         return float(np.min(v)), float(np.max(v))
 
 
