@@ -405,6 +405,25 @@ def test_simulate_out(tmp_path, capsys, target, fragment):
     assert snapshot(tmp_path) == before
 
 
+HOPSAN_CASES = [
+    ("non_utf8", b"component,component_type,parameter,value\n\xff,x,y,1\n", "not UTF-8"),
+    ("short_row", b"component,component_type,parameter,value\nx,y,z\n", "row 2"),
+    ("no_columns", b"a,b\n1,2\n", "not a Hopsan parameter table"),
+    ("empty", b"", "not a Hopsan parameter table"),
+    ("nul", b"component,component_type,parameter,value\n\x00,x,y,1\n", "NUL"),
+]
+
+
+@pytest.mark.parametrize("case,data,fragment", HOPSAN_CASES, ids=[c[0] for c in HOPSAN_CASES])
+def test_hopsan_table(tmp_path, capsys, case, data, fragment):
+    table = tmp_path / "servo.params.csv"
+    table.write_bytes(data)
+    out = tmp_path / "t.csv"
+    answered(capsys, sims_main(["simulate", "servo", "--from-hopsan", str(table), "--out", str(out)]), "servo.params.csv",
+             fragment)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["servo.params.csv"]
+
+
 def test_simulate_unknown_model(tmp_path, capsys):
     answered(capsys, sims_main(["simulate", "st_pl", "--out", str(tmp_path / "t.csv")]), "unknown model 'st_pl'")
     assert list(tmp_path.iterdir()) == []
@@ -695,6 +714,6 @@ def test_subprocess(tmp_path, case):
 def test_corpus_size():
     """The corpus holds at least 150 hostile inputs (every parametrised case above is one)."""
     n = (2 * len(CAMPAIGN_CASES) + len(INCLUDE_CASES) + len(CLI_RUN_CASES) + 4 + len(SIM_CASES) + 5 + 1
-         + len(TRACE_CASES) + len(SIDECAR_CASES) + 11 + 2 * len(FOLDER_CASES) + 6 + 4 + len(TABLE_CASES) + 5)
+         + len(TRACE_CASES) + len(SIDECAR_CASES) + 11 + 2 * len(FOLDER_CASES) + 6 + 4 + len(TABLE_CASES) + 5 + len(HOPSAN_CASES))
     print(f"hostile corpus: {n} inputs")
     assert n >= 150

@@ -111,14 +111,20 @@ def read_hopsan_table(path: str | Path) -> dict[tuple[str, str], str]:
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: file not found")
+    from ...strict import read_text
+    import io
     rows = {}
-    with open(path, newline="") as fh:
-        reader = csv.DictReader(fh)
-        need = {"component", "component_type", "parameter", "value"}
+    reader = csv.DictReader(io.StringIO(read_text(path, "Hopsan parameter table"), newline=""))
+    need = {"component", "component_type", "parameter", "value"}
+    try:
         if reader.fieldnames is None or not need <= set(reader.fieldnames):
             raise InputError(f"{path}: not a Hopsan parameter table (needs columns {', '.join(sorted(need))})")
         for k, row in enumerate(reader):
+            if not isinstance(row["value"], str):
+                raise InputError(f"{path}: row {k + 2}: no value column")
             rows[(row["component"], row["parameter"])] = row["value"].strip()
+    except csv.Error as exc:
+        raise InputError(f"{path}: not a CSV table ({exc})") from None
     missing = [c for c in REQUIRED_COMPONENTS if not any(key[0] == c for key in rows)]
     if missing:
         raise InputError(f"{path}: no component {', '.join(missing)} (expected Hopsan's Position Servo model)")
