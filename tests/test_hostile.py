@@ -632,6 +632,29 @@ def test_damaged_folder(results, tmp_path, capsys, tool, case, damage, fragment)
     assert snapshot(folder) == before
 
 
+RUN_INTO_CASES = [
+    ("manifest_folder", lambda f: f.joinpath("_manifest.json").mkdir(), "_manifest.json"),
+    ("campaign_folder", lambda f: f.joinpath("_campaign.yaml").mkdir(), "_campaign.yaml"),
+    ("foreign_parquet", lambda f: pd.DataFrame({"x": [1]}).to_parquet(f / "data.parquet"), "data.parquet"),
+    ("odd_chunk_name", lambda f: pd.DataFrame({"x": [1]}).to_parquet(f / "chunk-1.parquet"), "chunk-1.parquet"),
+    ("junk_chunk", lambda f: f.joinpath("chunk-000009.parquet").write_text("x"), "chunk-000009.parquet"),
+    ("other_manifest", lambda f: f.joinpath("_manifest.json").write_text(
+        '{"campaign_hash": "0000000000000000", "samples": 40, "chunk_size": 20, "chunks": {}}'), "different campaign"),
+]
+
+
+@pytest.mark.parametrize("case,prepare,fragment", RUN_INTO_CASES, ids=[c[0] for c in RUN_INTO_CASES])
+def test_run_into_a_folder_that_is_not_its_own(tmp_path, capsys, case, prepare, fragment):
+    path = tmp_path / "campaign.yaml"
+    path.write_text(CAMPAIGN)
+    out = tmp_path / "out"
+    out.mkdir()
+    prepare(out)
+    before = snapshot(out)
+    answered(capsys, sims_main(["run", str(path), "--out", str(out)]), fragment)
+    assert snapshot(out) == before
+
+
 @pytest.mark.parametrize("tool", ["summary", "report"])
 def test_not_a_results_folder(tmp_path, capsys, tool):
     f = tmp_path / "file"
@@ -726,6 +749,7 @@ def test_subprocess(tmp_path, case):
 def test_corpus_size():
     """The corpus holds at least 150 hostile inputs (every parametrised case above is one)."""
     n = (2 * len(CAMPAIGN_CASES) + len(INCLUDE_CASES) + len(CLI_RUN_CASES) + 4 + len(SIM_CASES) + 5 + 1
-         + len(TRACE_CASES) + len(SIDECAR_CASES) + 11 + 2 * len(FOLDER_CASES) + 6 + 4 + len(TABLE_CASES) + 5 + len(HOPSAN_CASES))
+         + len(TRACE_CASES) + len(SIDECAR_CASES) + 11 + 2 * len(FOLDER_CASES) + 6 + 4 + len(TABLE_CASES) + 5 + len(HOPSAN_CASES)
+         + len(RUN_INTO_CASES))
     print(f"hostile corpus: {n} inputs")
     assert n >= 150

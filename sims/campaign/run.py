@@ -216,6 +216,8 @@ def prepare_folder(c: Campaign, log=lambda msg: print(msg, file=sys.stderr)) -> 
     """
     folder = c.output
     check_output_folder(folder)
+    if (folder / MANIFEST).is_dir() or (folder / "_campaign.yaml").is_dir():
+        raise InputError(f"{folder}: {MANIFEST} or _campaign.yaml is a folder; not a results folder of sims run")
     fresh = not folder.exists()
     if fresh:
         manifest, lines, changed = _new_manifest(c, code_version()), [], True
