@@ -42,10 +42,13 @@ def read_bytes(path: str | Path, what: str = "file", limit: int | None = MAX_FIL
     try:
         if path.is_dir():
             raise InputError(f"{path}: is a folder, not a {what}")
-        size = path.stat().st_size
-        if limit is not None and size > limit:
-            raise InputError(f"{path}: {size:,} bytes, larger than any {what} ({limit:,} bytes at most)")
-        return path.read_bytes()
+        if path.exists() and not path.is_file():
+            raise InputError(f"{path}: not a regular file (a device or a pipe), not a {what}")
+        with open(path, "rb") as fh:  # read at most limit + 1 bytes, whatever the file claims to be
+            data = fh.read() if limit is None else fh.read(limit + 1)
+        if limit is not None and len(data) > limit:
+            raise InputError(f"{path}: larger than any {what} ({limit:,} bytes at most)")
+        return data
     except OSError as exc:
         raise InputError(f"{path}: cannot read ({exc.strerror or exc.__class__.__name__})") from None
 

@@ -278,6 +278,8 @@ INCLUDE_CASES = [
     ("inc_syntax", b"parameters: {supply_pressure_pa: \n", "not valid YAML"),
     ("inc_unknown", b"parameters:\n  bogus_parameter: 1\n", "unknown parameter"),
     ("inc_folder", None, "is a folder"),
+    ("inc_device", "/dev/zero", "not a regular file"),
+    ("inc_huge", b"# " + b"x" * (17 * 2**20) + b"\n", "larger than any include file"),
 ]
 
 
@@ -343,12 +345,14 @@ def test_include(tmp_path, capsys, case, data, fragment):
     inc = tmp_path / "inc.yaml"
     if data is None:
         inc.mkdir()
+    elif isinstance(data, str):
+        inc = Path(data)
     else:
         inc.write_bytes(data)
     path = tmp_path / "campaign.yaml"
-    path.write_text(CAMPAIGN + "include: inc.yaml\n")
+    path.write_text(CAMPAIGN + f"include: {inc}\n")
     out = tmp_path / "out"
-    answered(capsys, sims_main(["run", str(path), "--out", str(out)]), "inc.yaml", fragment)
+    answered(capsys, sims_main(["run", str(path), "--out", str(out)]), str(inc), fragment)
     assert not out.exists()
 
 

@@ -326,8 +326,8 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
     parameters = {}
     if "include" in spec:
         inc_path = (path.parent / spec["include"]).resolve()
-        if not inc_path.is_file():
-            raise (where / "include").error(f"{inc_path}: {'is a folder' if inc_path.is_dir() else 'file not found'}")
+        if not inc_path.exists():
+            raise (where / "include").error(f"{inc_path}: file not found")
         inc = load_yaml(read_text(inc_path, "include file"), str(inc_path)) or {}
         inc_params = inc.get("parameters", inc) if isinstance(inc, dict) else None
         if not isinstance(inc_params, dict):
