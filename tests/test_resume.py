@@ -211,3 +211,28 @@ def test_foreign_parquet_file_in_results_folder(runs, tmp_path, capsys):
     folder3 = copy(runs, "partial", tmp_path / "c")
     shutil.copy(folder3 / "chunk-000000.parquet", folder3 / "chunk-000007.parquet")
     refused(runs, folder3, capsys, "chunk-000007.parquet", "it has 3 chunks")
+
+
+def _legacy(folder):
+    """Rewrite a folder as sims run wrote it before the chunk metadata: campaign hash only, manifest without checksums."""
+    for f in folder.glob("chunk-*.parquet"):
+        table = pq.read_table(f)
+        meta = {k: v for k, v in table.schema.metadata.items()
+                if k not in (b"chunk_index", b"variant_start", b"variant_stop", b"data_sha256")}
+        pq.write_table(table.replace_schema_metadata(meta), f)
+    m = json.loads((folder / "_manifest.json").read_text())
+    m["chunks"] = {k: {"file": v["file"], "rows": v["rows"]} for k, v in m["chunks"].items()}
+    (folder / "_manifest.json").write_text(json.dumps(m))
+
+
+def test_folder_from_before_the_chunk_metadata_is_read_and_resumed(runs, tmp_path, capsys):
+    folder = copy(runs, "partial", tmp_path)
+    _legacy(folder)
+    assert len(load(folder)) == 100  # readable as it is
+    resume(runs, folder, capsys)  # the two old chunks kept (checked by their variant ids), the third computed
+    folder2 = copy(runs, "full", tmp_path / "b")
+    _legacy(folder2)
+    shutil.copy(folder2 / "chunk-000000.parquet", folder2 / "chunk-000001.parquet")
+    assert main(["summary", str(folder2)]) == 2
+    assert "variant ids are not 50-99" in one_line(capsys)
+    assert "chunk-000001.parquet: damaged (variant ids are not 50-99" in resume(runs, folder2, capsys)
