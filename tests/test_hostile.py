@@ -607,6 +607,7 @@ FOLDER_CASES = [
     ("manifest_chunk_key", edit_manifest(lambda m: m["chunks"].update({"abc": {"file": "x", "rows": 1}})), "chunks.abc"),
     ("manifest_chunk_path", edit_manifest(lambda m: m["chunks"]["0"].update(file="../../etc/passwd")), "chunks.0"),
     ("manifest_chunk_rows", edit_manifest(lambda m: m["chunks"]["0"].update(rows="20")), "chunks.0.rows"),
+    ("manifest_chunk_rows_lie", edit_manifest(lambda m: m["chunks"]["0"].update(rows=999)), "the manifest recorded 999"),
     ("manifest_chunk_size", edit_manifest(lambda m: m["chunks"]["0"].update(bytes=5)), "chunk-000000.parquet"),
     ("manifest_other_hash", edit_manifest(lambda m: m.update(campaign_hash="0123456789abcdef")), "chunk-000000.parquet"),
     ("manifest_missing", lambda folder, res: _manifest(folder).unlink(), "_manifest.json missing"),

@@ -133,6 +133,9 @@ def _against_manifest(check: ChunkCheck, listed: dict | None) -> ChunkCheck:
     """A chunk intact in itself that is not the file the manifest recorded (size or SHA-256) is damaged."""
     if listed is None:
         return check
+    if listed.get("rows") not in (None, check.rows):
+        return ChunkCheck("damaged", f"{check.rows} rows, the manifest recorded {listed['rows']}", check.rows,
+                          check.size, check.sha256, check.campaign_hash, check.code_version)
     if listed.get("bytes") not in (None, check.size):
         return ChunkCheck("damaged", f"{check.size:,} bytes, the manifest recorded {listed['bytes']}", check.rows,
                           check.size, check.sha256, check.campaign_hash, check.code_version)
