@@ -141,6 +141,9 @@ def cmd_summary(args) -> int:
     total = frame.attrs["manifest"]["samples"]
     print(f"# {frame.attrs['manifest']['campaign_name']} (hash {frame.attrs['campaign_hash']}, code {frame.attrs['code_version']}): "
           f"{done:,} of {total:,} variants{'' if frame.attrs['complete'] else '  [INCOMPLETE]'}")
+    if frame.attrs.get("unlisted_chunks"):
+        print(f"# {len(frame.attrs['unlisted_chunks'])} finished chunk file(s) not yet in the manifest (a run stopped before "
+              f"its manifest update): rerun `sims run` on this folder to adopt them")
     nf = int((frame["status"] != "ok").sum())
     if nf:
         print(f"# {nf} variants failed numerically and are excluded from the probabilities below")

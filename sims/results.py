@@ -59,11 +59,12 @@ def read_manifest(folder: str | Path) -> dict:
     return manifest_from_text(read_bytes(path, "manifest"), path)
 
 
-def verify(folder: str | Path) -> tuple[dict, list[Path], bool]:
+def verify(folder: str | Path, unlisted: list | None = None) -> tuple[dict, list[Path], bool]:
     """Check every chunk the manifest lists (size, checksum, campaign, index, variant range) and that the
     folder holds no foreign Parquet file; returns (manifest, chunk paths in order, complete).
 
     A damaged folder is one line (InputError) naming the file and what is wrong, never a crash later.
+    ``unlisted`` (a list) receives the names of verified chunks the manifest does not list yet.
     """
     folder = Path(folder)
     manifest = read_manifest(folder)
@@ -87,6 +88,8 @@ def verify(folder: str | Path) -> tuple[dict, list[Path], bool]:
         if m and int(m.group(1)) < -(-samples // size):
             start, stop = chunk_range(int(m.group(1)), size, samples)
             if inspect_chunk(f, identity, int(m.group(1)), start, stop).state != "foreign":
+                if unlisted is not None:
+                    unlisted.append(f.name)
                 continue  # a chunk of this campaign not yet in the manifest (killed between the two renames)
         raise InputError(f"{f}: not a chunk of this campaign's results (pandas.read_parquet(folder) would mix it in); "
                          "move it out")
@@ -104,7 +107,8 @@ def load(folder: str | Path, filters=None, columns: list[str] | None = None) -> 
     Every chunk is verified first (``verify``): a damaged or mixed folder is refused in one line.
     """
     folder = Path(folder)
-    manifest, paths, complete = verify(folder)
+    pending = []
+    manifest, paths, complete = verify(folder, pending)
     files = [str(p) for p in paths]
     dataset = ds.dataset(files, format="parquet")
     expr = pq.filters_to_expression(filters) if isinstance(filters, list) else filters
@@ -123,6 +127,7 @@ def load(folder: str | Path, filters=None, columns: list[str] | None = None) -> 
         campaign_yaml=meta.get(b"campaign_yaml", b"").decode(errors="replace"),
         campaign_hash=meta.get(b"campaign_hash", b"").decode(errors="replace"),
         code_version=meta.get(b"code_version", b"").decode(errors="replace"),
+        unlisted_chunks=pending,
     )
     return frame
 

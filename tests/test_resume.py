@@ -173,7 +173,8 @@ def test_killed_between_chunk_and_manifest(runs, tmp_path, capsys):
     folder = copy(runs, "partial", tmp_path)
     shutil.copy(runs["full"] / "chunk-000002.parquet", folder / "chunk-000002.parquet")
     assert main(["summary", str(folder)]) == 0
-    assert "[INCOMPLETE]" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "100 of 150 variants  [INCOMPLETE]" in out and "1 finished chunk file(s) not yet in the manifest" in out
     mtime = (folder / "chunk-000002.parquet").stat().st_mtime_ns
     err = resume(runs, folder, capsys)
     assert "chunk-000002.parquet: finished but not in the manifest" in err and "adopted" in err
