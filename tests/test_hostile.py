@@ -752,9 +752,9 @@ def test_subprocess(tmp_path, case):
 
 
 def test_corpus_size():
-    """The corpus holds at least 150 hostile inputs (every parametrised case above is one)."""
+    """The corpus holds at least 150 distinct hostile inputs (every case above is one; the subprocess re-runs are not counted)."""
     n = (2 * len(CAMPAIGN_CASES) + len(INCLUDE_CASES) + len(CLI_RUN_CASES) + 4 + len(SIM_CASES) + 5 + 1
-         + len(TRACE_CASES) + len(SIDECAR_CASES) + 11 + 2 * len(FOLDER_CASES) + 6 + 4 + len(TABLE_CASES) + 5 + len(HOPSAN_CASES)
+         + len(TRACE_CASES) + len(SIDECAR_CASES) + 11 + 2 * len(FOLDER_CASES) + 6 + 4 + len(TABLE_CASES) + len(HOPSAN_CASES)
          + len(RUN_INTO_CASES))
     print(f"hostile corpus: {n} inputs")
     assert n >= 150
