@@ -642,6 +642,7 @@ RUN_INTO_CASES = [
     ("campaign_folder", lambda f: f.joinpath("_campaign.yaml").mkdir(), "_campaign.yaml"),
     ("foreign_parquet", lambda f: pd.DataFrame({"x": [1]}).to_parquet(f / "data.parquet"), "data.parquet"),
     ("odd_chunk_name", lambda f: pd.DataFrame({"x": [1]}).to_parquet(f / "chunk-1.parquet"), "chunk-1.parquet"),
+    ("chunk_is_folder", lambda f: f.joinpath("chunk-000001.parquet").mkdir(), "chunk-000001.parquet: not a file"),
     ("junk_chunk", lambda f: f.joinpath("chunk-000009.parquet").write_text("x"), "chunk-000009.parquet"),
     ("other_manifest", lambda f: f.joinpath("_manifest.json").write_text(
         '{"campaign_hash": "0000000000000000", "samples": 40, "chunk_size": 20, "chunks": {}}'), "different campaign"),

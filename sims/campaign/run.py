@@ -164,6 +164,8 @@ def scan_folder(c: Campaign, log=lambda msg: None) -> tuple[dict, list[str], boo
     files = {}
     for f in sorted(folder.iterdir()):
         m = CHUNK_RE.match(f.name)
+        if m and not f.is_file():
+            raise InputError(f"{f}: not a file (a chunk name taken by a folder or a device); move it out or use another --out")
         if m:
             files[int(m.group(1))] = f
         elif f.suffix == ".parquet" and not f.name.startswith((".", "_")):
