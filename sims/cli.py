@@ -48,28 +48,27 @@ def cmd_simulate(args) -> int:
     from .models import get_model
     from .simulate import simulate
     from .traces import write_trace
+    from .guards import check_out_file, check_simulate, positive_finite
     model = get_model(args.model, "model")
+    positive_finite(args.dt, "--dt", "s", 0.01)  # 0 is refused, not read as "the default"
+    positive_finite(args.duration, "--duration", "s", 3600.0)
+    positive_finite(args.sample_rate, "--sample-rate", "Hz", 1e7)
+    check_out_file(args.out)  # before any work: kind, folder, writability
     if args.from_hopsan:
         if model.name != "servo":
             raise InputError(f"--from-hopsan: only for model servo, not {model.name}")
+        check_simulate(model, None, args)
         from .models.servo.hopsan import simulate_from_hopsan
         return simulate_from_hopsan(args.from_hopsan, args.set, args.out, dt_s=args.dt,
                                     duration_s=args.duration, sample_rate_hz=args.sample_rate)
     overrides = _parse_set(args.set, model.table)
-    if args.duration is not None and args.duration <= 0:
-        raise InputError(f"--duration: must be > 0 s, got {args.duration:g}")
-    if args.sample_rate is not None and args.sample_rate <= 0:
-        raise InputError(f"--sample-rate: must be > 0 Hz, got {args.sample_rate:g}")
     out = Path(args.out)
-    if not out.parent.exists():
-        raise InputError(f"--out: folder {out.parent} does not exist")
     profile = model.profiles.build_profile(args.profile, duration_s=args.duration, where="--profile")
-    if args.dt is not None and not (0 < args.dt <= 0.01):
-        raise InputError(f"--dt: must be in (0, 0.01] s, got {args.dt:g}")
     for name in ("rtol", "atol"):
         v = getattr(args, name)
         if v is not None and not (0 < v < 0.1):
             raise InputError(f"--{name}: must be in (0, 0.1), got {v:g}")
+    check_simulate(model, profile, args)  # memory and disk of the trace, before allocating it
     if args.solver == "reference":
         if args.dt is not None or args.rtol is not None or args.atol is not None:
             raise InputError("--solver reference: runs Radau at rtol 1e-9; --dt/--rtol/--atol do not apply")
@@ -136,19 +135,23 @@ def cmd_bench(args) -> int:
 def cmd_validate(args) -> int:
     from .campaign.sampling import dimensions
     from .campaign.schema import load_campaign
+    from .guards import check_campaign
     c = load_campaign(args.file, samples=args.samples, output=args.out)
+    est = check_campaign(c, args.max_memory_gb, args.max_disk_gb)
     print(f"{args.file}: valid. campaign '{c.name}' (hash {c.identity}): model {c.model}, profile {c.profile} "
           f"({c.duration_s:g} s, {c.solver.describe()}), {c.samples:,} variants in {c.n_chunks} chunks of {c.chunk_size}, "
           f"{c.sampling} sampling over {len(dimensions(c))} dimensions, {len(c.tolerances)} tolerances, "
           f"faults: {', '.join(c.faults) or 'none'}, criteria: {', '.join(x.name for x in c.criteria) or 'none'}; "
-          f"output {c.output}")
+          f"output {c.output}; {est.text()}")
     return 0
 
 
 def cmd_run(args) -> int:
     from .campaign.run import run_campaign
     from .campaign.schema import load_campaign
+    from .guards import check_campaign
     c = load_campaign(args.file, samples=args.samples, output=args.out)
+    check_campaign(c, args.max_memory_gb, args.max_disk_gb)
     if args.workers is not None or args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"):
         from .campaign.distributed import run_campaign_dask
         manifest = run_campaign_dask(c, workers=args.workers, scheduler=args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"))
@@ -167,6 +170,9 @@ def cmd_summary(args) -> int:
     total = frame.attrs["manifest"]["samples"]
     print(f"# {frame.attrs['manifest']['campaign_name']} (hash {frame.attrs['campaign_hash']}, code {frame.attrs['code_version']}): "
           f"{done:,} of {total:,} variants{'' if frame.attrs['complete'] else '  [INCOMPLETE]'}")
+    if frame.attrs.get("unlisted_chunks"):
+        print(f"# {len(frame.attrs['unlisted_chunks'])} finished chunk file(s) not yet in the manifest (a run stopped before "
+              f"its manifest update): rerun `sims run` on this folder to adopt them")
     nf = int((frame["status"] != "ok").sum())
     if nf:
         print(f"# {nf} variants failed numerically and are excluded from the probabilities below")
@@ -176,6 +182,12 @@ def cmd_summary(args) -> int:
         ci = "not exercised" if r.variants == 0 else f"[{r.ci_low:.4f}, {r.ci_high:.4f}]"
         print(f"{r.group:<24} {r.criterion:<22} {r.variants:>9,} {r.failures:>9,} {p:>9}   {ci}")
     return 0
+
+
+def _budget_flags(p) -> None:
+    from .guards import DEFAULT_MAX_DISK_GB, DEFAULT_MAX_MEMORY_GB
+    p.add_argument("--max-memory-gb", type=float, help=f"refuse a run estimated to need more memory (default {DEFAULT_MAX_MEMORY_GB:g})")
+    p.add_argument("--max-disk-gb", type=float, help=f"refuse a run estimated to need more disk (default {DEFAULT_MAX_DISK_GB:g})")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -197,6 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--solver", choices=("kernel", "reference"), default="kernel",
                    help="kernel: the vectorised core; reference: scipy solve_ivp Radau at rtol 1e-9 on the same rhs")
     p.add_argument("--out", required=True, help="trace file (.csv or .parquet)")
+    _budget_flags(p)
     p.add_argument("--from-hopsan", metavar="PARAMS.csv",
                    help="servo only: parameters, step and cold start of a Hopsan Position Servo table "
                         "(shared/data/hopsan/*.params.csv); --set overrides on top")
@@ -205,6 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file")
     p.add_argument("--samples", type=int)
     p.add_argument("--out")
+    _budget_flags(p)
     p.set_defaults(func=cmd_validate)
     p = sub.add_parser("run", help="run (or resume) a campaign into a Parquet results folder")
     p.add_argument("file")
@@ -213,6 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue an interrupted run (also the default when the folder exists)")
     p.add_argument("--workers", type=int, help="run on a local Dask cluster of N worker processes")
     p.add_argument("--scheduler", help="submit to an existing Dask scheduler (tcp://HOST:PORT)")
+    _budget_flags(p)
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("summary", help="failure probabilities per fault family and criterion")
     p.add_argument("folder")
@@ -243,6 +258,9 @@ def run_cli(parser: argparse.ArgumentParser, argv: list[str] | None) -> int:
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:  # disk full, a permission changed mid-run...: one line too, never a traceback
+        print(f"error: {exc.filename or 'output'}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
 
 
 def main(argv: list[str] | None = None) -> int:
