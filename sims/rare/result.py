@@ -53,8 +53,10 @@ class RareEventResult:
     pooled (subset simulation repeats runs until the target CoV is met).
 
     sample_level and sample_weight hold, for every evaluated input in call order, its level and
-    its weight: sum(weight * (g <= 0)) is ``probability``, and sum(weight * indicator(A)) estimates
-    P(A) for other events A that the levels resolve (weights sum to about 1).
+    its weight: sum(weight * (g <= 0)) is ``probability``. For subset simulation and crude MC the
+    weights are the probability masses the samples stand for (they sum to 1), so sum(weight * 1_A)
+    estimates P(A) for other events A the levels resolve; for importance sampling they are the
+    likelihood ratios phi/h over n of the estimation samples (0 for the adaptation stages).
     """
 
     method: str
