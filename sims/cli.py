@@ -118,7 +118,9 @@ def cmd_run(args) -> int:
     from .campaign.run import run_campaign
     from .campaign.schema import load_campaign
     c = load_campaign(args.file, samples=args.samples, output=args.out)
-    if args.workers is not None or args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"):
+    if c.rare is not None and (args.workers is not None or args.scheduler):
+        raise InputError(f"{args.file}: sampling.method {c.rare.method} runs in process; drop --workers/--scheduler")
+    if c.rare is None and (args.workers is not None or args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")):
         from .campaign.distributed import run_campaign_dask
         manifest = run_campaign_dask(c, workers=args.workers, scheduler=args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"))
     else:
@@ -131,6 +133,9 @@ def cmd_run(args) -> int:
 def cmd_summary(args) -> int:
     from .results import load, summary_table
     frame = load(args.folder)
+    if "rare" in frame.attrs["manifest"]:  # subset simulation / importance sampling: weighted variants
+        from .campaign.rare import print_summary
+        return print_summary(frame)
     table = summary_table(frame)
     done = frame.attrs["variants_done"]
     total = frame.attrs["manifest"]["samples"]

@@ -57,10 +57,16 @@ def code_version() -> str:
 
 def evaluate_chunk(c: Campaign, k: int) -> pd.DataFrame:
     """Sample, simulate and judge chunk k: one row per variant (the results schema)."""
-    spec = get_model(c.model)
     start = k * c.chunk_size
     stop = min(start + c.chunk_size, c.samples)
     params, cols = sample_chunk(c, start, stop)
+    return evaluate_variants(c, params, cols)
+
+
+def evaluate_variants(c: Campaign, params: np.ndarray, cols: pd.DataFrame) -> pd.DataFrame:
+    """Simulate and judge sampled variants (``params``, ``cols`` as from sampling.sample_chunk)."""
+    spec = get_model(c.model)
+    n = params.shape[1]
     profile = spec.profiles.build_profile(c.profile, c.profile_settings, c.duration_s)
     settings = metric_settings(profile, c.metric_settings, model=c.model)
     metrics, status, _cols, _tr = run_kernel(c.model, params, profile, c.dt_s, settings)
@@ -68,7 +74,7 @@ def evaluate_chunk(c: Campaign, k: int) -> pd.DataFrame:
     for j, name in enumerate(spec.metric_names):
         cols[f"metric_{name}"] = metrics[j]
     stroke = params[spec.table.names.index(spec.stroke_parameter)]
-    failed = np.zeros(stop - start, dtype=bool)
+    failed = np.zeros(n, dtype=bool)
 
     def nullable(flags: np.ndarray) -> pd.arrays.BooleanArray:
         # A numerically failed variant neither passes nor fails: its verdicts are null.
@@ -166,6 +172,9 @@ class _Progress:
 
 def run_campaign(c: Campaign, log=lambda msg: print(msg, file=sys.stderr), max_chunks: int | None = None) -> dict:
     """Run (or resume) a campaign; returns the final manifest."""
+    if c.rare is not None:  # subset simulation / importance sampling: sims/campaign/rare.py
+        from .rare import run_rare_campaign
+        return run_rare_campaign(c, log)
     manifest = prepare_folder(c)
     folder = c.output
     todo = [k for k in range(c.n_chunks) if str(k) not in manifest["chunks"]]

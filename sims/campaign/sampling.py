@@ -59,12 +59,16 @@ def uniforms(c: Campaign, start: int, stop: int) -> np.ndarray:
 
 def sample_chunk(c: Campaign, start: int, stop: int) -> tuple[np.ndarray, pd.DataFrame]:
     """Parameter matrix (n_params x n) for variants [start, stop) and the per-variant columns of the results."""
+    return variants_from_uniforms(c, uniforms(c, start, stop), np.arange(start, stop, dtype=np.int64))
+
+
+def variants_from_uniforms(c: Campaign, u: np.ndarray, variant: np.ndarray) -> tuple[np.ndarray, pd.DataFrame]:
+    """Parameter matrix and result columns for uniforms ``u`` (n x len(dimensions(c)), in [U_CLIP, 1 - U_CLIP])."""
     table = get_model(c.model).table
-    n = stop - start
+    n = len(u)
     params = table.build(n, c.parameters, where=f"{c.file}: parameters")
     index = table.index._asdict()
-    u = uniforms(c, start, stop)
-    cols = {"variant": np.arange(start, stop, dtype=np.int64)}
+    cols = {"variant": variant}
     nominal = {name: params[index[name], 0] for name in table.names}
     for j, (kind, name) in enumerate(dimensions(c)):
         if kind == "tolerance":

@@ -241,6 +241,7 @@ class Campaign:
     description: str = ""
     metric_settings: dict = field(default_factory=dict)
     fmea: dict = field(default_factory=dict)  # item, function, mission_time_h, custom rating tables (for fmea report)
+    rare: object = None  # sims.campaign.rare.RareSampling when `sampling` is a rare-event mapping
 
     @property
     def identity(self) -> str:
@@ -280,7 +281,9 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         raise where.error(f"not valid YAML{at}") from None
     if raw is None:
         raise where.error("empty file")
-    spec = _mapping(raw, where, TOP_KEYS, ("name", "model", "profile", "samples"))
+    # A rare-event `sampling` mapping (sims/campaign/rare.py) has its own budget, sampling.max_variants.
+    rare_spec = raw["sampling"] if isinstance(raw, dict) and isinstance(raw.get("sampling"), dict) else None
+    spec = _mapping(raw, where, TOP_KEYS, ("name", "model", "profile") + (("samples",) if rare_spec is None else ()))
     name = spec["name"]
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
         raise (where / "name").error("must be a word of letters, digits, '_', '-' or '.'")
@@ -320,7 +323,9 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
     default_dt = own_dt(model.default_dt_s) if own_dt else model.default_dt_s
     dt = _number(spec.get("dt", default_dt), where / "dt", 0.0, 0.01, strict_low=True)
 
-    n = samples if samples is not None else spec["samples"]
+    if rare_spec is not None and "samples" in spec:
+        raise (where / "samples").error("a rare-event campaign's budget is sampling.max_variants; remove samples")
+    n = samples if samples is not None else spec.get("samples", 1)
     n_where = _Where("--samples") if samples is not None else where / "samples"
     if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
         raise n_where.error(f"must be a positive integer, got {n!r}")
@@ -328,7 +333,7 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise (where / "seed").error(f"must be a non-negative integer, got {seed!r}")
     sampling = spec.get("sampling", "random")
-    if sampling not in SAMPLINGS:
+    if rare_spec is None and sampling not in SAMPLINGS:
         raise (where / "sampling").error(f"must be one of {', '.join(SAMPLINGS)}, got {sampling!r}")
     chunk = spec.get("chunk_size", 4096)
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk <= 0:
@@ -446,8 +451,15 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
             raise (where / "fmea" / key).error("must be a file path")
 
     out = Path(output) if output is not None else Path(spec.get("output", f"results/{name}"))
+    if rare_spec is not None:
+        from .rare import parse_rare_sampling
+        rare = parse_rare_sampling(rare_spec, where / "sampling", criteria, model, tolerances, faults,
+                                   budget_override=samples)
+        sampling, n = rare.method, rare.max_variants
+    else:
+        rare = None
     return Campaign(file=str(path), text=text, name=name, model=model.name, parameters=parameters, profile=prof_name,
                     profile_settings=prof_settings, duration_s=profile.duration_s, dt_s=dt, samples=int(n), seed=seed,
                     sampling=sampling, chunk_size=chunk, tolerances=tolerances, faults=faults, criteria=criteria,
                     monitors=monitors, output=out, description=str(spec.get("description", "")), metric_settings=settings,
-                    fmea=dict(fmea))
+                    fmea=dict(fmea), rare=rare)

@@ -173,14 +173,6 @@ def subset_simulation(calls: LimitStateCalls, target_cov: float, rng: np.random.
     """Independent subset-simulation runs of N = ``samples_per_level`` until the CoV of their mean reaches
     ``target_cov`` (see the module doc for why the CoV comes from the runs' scatter)."""
     n = samples_per_level
-    if calls.max_calls < MIN_RUNS * n:
-        raise InputError(f"max_calls = {calls.max_calls:,} is below the {MIN_RUNS} subset runs of at least {n} calls "
-                         f"that the CoV estimate needs")
-    # Even at P = p0 (one level) the budget's level-0 samples alone have this CoV: nothing can do better.
-    smallest_cov = math.sqrt((1 - CONDITIONAL_PROBABILITY) / (CONDITIONAL_PROBABILITY * calls.max_calls))
-    if target_cov < smallest_cov:
-        raise InputError(f"target_cov = {target_cov:g} is below what max_calls = {calls.max_calls:,} allows for subset "
-                         f"simulation (CoV >= {smallest_cov:.3g} even at P = {CONDITIONAL_PROBABILITY:g})")
     runs: list[_Run] = []
     planned = MIN_RUNS
     lam = LAMBDA_START

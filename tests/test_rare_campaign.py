@@ -1,0 +1,146 @@
+"""Rare-event campaigns (sims/campaign/rare.py): mapping to standard normals, the stored weighted variants,
+replayed resume, agreement with crude Monte Carlo on the actuator, ``sims summary``, bad input."""
+from __future__ import annotations
+
+import json
+import re
+import shutil
+
+import numpy as np
+import pytest
+
+import sims.campaign.rare as campaign_rare
+from sims.campaign.run import run_campaign
+from sims.campaign.schema import load_campaign
+from sims.cli import main
+from sims.models import get_model
+from sims.results import load, summary_table
+
+# Not closed (above 5 % of stroke) at the end of a trip test cut 0.138 s after the trip: about 4 %
+# under these tolerances, so the test can afford a crude reference.
+RARE = """
+name: {name}
+model: st_lp
+profile: {{name: trip, settings: {{level: 0.8, settle_s: 0.3, dump_s: 0.05, after_s: 0.138}}}}
+seed: 5
+{sampling}
+tolerances:
+  closing_spring_preload_n: {{dist: normal, sd: 0.05, relative: true}}
+  friction_coulomb_rod_n: {{dist: lognormal, sigma: 0.3, relative: true}}
+  guide_mass_kg: {{dist: normal, sd: 0.05, relative: true}}
+criteria:
+  - {{name: slow_trip, metric: final_position_m, op: ">", threshold: 5 % stroke, effect: "closure too slow"}}
+  - {{name: hunting, metric: limit_cycle_reversals, op: ">", threshold: 3, effect: "hunting"}}
+  - {{name: late, metric: trip_closure_time_s, op: ">", threshold: 0.14, effect: "late"}}
+"""
+SUBSET = "sampling: {method: subset, criterion: slow_trip, target_cov: 0.2, max_variants: 20000, samples_per_level: 200}"
+
+
+def write(tmp_path, name="rare", sampling=SUBSET):
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(RARE.format(name=name, sampling=sampling))
+    return path
+
+
+@pytest.fixture(scope="module")
+def subset_run(tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp("rare")
+    c = load_campaign(write(tmp_path), output=tmp_path / "out")
+    manifest = run_campaign(c, log=lambda msg: None)
+    return c, manifest, load(c.output)
+
+
+def test_every_variant_is_stored_with_level_and_weight(subset_run):
+    c, manifest, frame = subset_run
+    result = manifest["rare"]["result"]
+    assert len(frame) == result["variants"] == frame["variant"].max() + 1
+    assert frame["level"].min() == 0 and frame["level"].max() >= 1
+    violated = frame["margin"] <= 0
+    assert frame.loc[violated, "weight"].sum() == pytest.approx(result["probability"], rel=1e-12)
+    assert frame["weight"].sum() == pytest.approx(1.0, rel=1e-12)  # subset weights: masses of a partition
+    assert result["runs"] >= 10 and result["cov"] <= 0.2 * 1.3
+
+
+def test_standard_normals_map_through_the_inverse_cdfs_and_margin_is_signed(subset_run):
+    c, _, frame = subset_run
+    table = get_model("st_lp").table
+    nominal = {name: table.by_name[name].default for name in ("closing_spring_preload_n", "friction_coulomb_rod_n",
+                                                              "guide_mass_kg", "stroke_m")}
+    z = frame["normal_tolerance_friction_coulomb_rod_n"].to_numpy()
+    # lognormal relative tolerance: x = nominal exp(sigma Phi^-1(Phi(z))) = nominal exp(0.3 z)
+    np.testing.assert_allclose(frame["param_friction_coulomb_rod_n"], nominal["friction_coulomb_rod_n"] * np.exp(0.3 * z),
+                               rtol=1e-9)
+    np.testing.assert_allclose(frame["param_closing_spring_preload_n"],
+                               nominal["closing_spring_preload_n"] * (1 + 0.05 * frame["normal_tolerance_closing_spring_preload_n"]),
+                               rtol=1e-9)
+    ok = frame["status"] == "ok"
+    np.testing.assert_allclose(frame.loc[ok, "margin"], 0.05 * nominal["stroke_m"] - frame.loc[ok, "metric_final_position_m"],
+                               rtol=0, atol=1e-15)
+    assert (frame.loc[ok, "fail_slow_trip"].astype(bool) == (frame.loc[ok, "margin"] < 0)).all()
+
+
+def test_subset_agrees_with_crude_monte_carlo_on_the_actuator(subset_run, tmp_path):
+    c, manifest, _ = subset_run
+    result = manifest["rare"]["result"]
+    crude = load_campaign(write(tmp_path, "crude", "sampling: random\nsamples: 6000\nchunk_size: 3000"), output=tmp_path / "crude")
+    run_campaign(crude, log=lambda msg: None)
+    row = summary_table(load(crude.output)).query("group == 'all variants' and criterion == 'slow_trip'").iloc[0]
+    low, high = result["interval"]
+    assert low <= row.ci_high and row.ci_low <= high, (result, row)
+    assert 0.01 < row.probability < 0.1  # the regime this test was set up for
+
+
+def test_resume_replays_the_batches_on_disk(subset_run, tmp_path, monkeypatch):
+    c, manifest, frame = subset_run
+    copy = tmp_path / "copy"
+    shutil.copytree(c.output, copy)
+    # As if killed after batch 30: the manifest lists batches 0..30 only, no result yet.
+    partial = json.loads((copy / "_manifest.json").read_text())
+    partial["chunks"] = {k: v for k, v in partial["chunks"].items() if int(k) <= 30}
+    partial["complete"], partial["rare"]["result"] = False, None
+    (copy / "_manifest.json").write_text(json.dumps(partial))
+    simulated = []
+    real = campaign_rare.evaluate_variants
+    monkeypatch.setattr(campaign_rare, "evaluate_variants", lambda c, p, cols: simulated.append(p.shape[1]) or real(c, p, cols))
+    resumed = run_campaign(load_campaign(c.file, output=copy), log=lambda msg: None)
+    assert resumed["rare"]["result"] == manifest["rare"]["result"]
+    replayed_rows = sum(v["rows"] for k, v in partial["chunks"].items())
+    assert sum(simulated) == manifest["rare"]["result"]["variants"] - replayed_rows
+    assert load(copy)["weight"].tolist() == frame["weight"].tolist()
+
+
+def test_summary_prints_probability_cov_interval_and_variants(subset_run, capsys):
+    c, manifest, _ = subset_run
+    assert main(["summary", str(c.output)]) == 0
+    out = capsys.readouterr().out
+    r = manifest["rare"]["result"]
+    line = next(x for x in out.splitlines() if x.startswith("slow_trip"))
+    numbers = re.findall(r"[-+0-9.e,]+", line)
+    assert float(numbers[0]) == pytest.approx(r["probability"], rel=1e-3)
+    assert float(numbers[1]) == pytest.approx(r["cov"], abs=5e-4)
+    assert f"[{r['interval'][0]:.3e}, {r['interval'][1]:.3e}]" in line
+    assert f"{r['variants']:,}" in line
+
+
+@pytest.mark.parametrize("sampling, message", [
+    ("sampling: {method: subset, criterion: hunting, max_variants: 20000}", "limit_cycle_reversals, a count"),
+    ("sampling: {method: subset, criterion: late, max_variants: 20000}", "an event time"),
+    ("sampling: {method: subset, criterion: slow, max_variants: 20000}", "unknown criterion 'slow' (did you mean 'slow_trip'?)"),
+    ("sampling: {method: subset, criterion: slow_trip, max_variants: 500}", "sampling.max_variants: 500 is below one level"),
+    ("sampling: {method: subset, criterion: slow_trip, max_variants: 5000}", "sampling.max_variants: 5,000 is below the 10 subset runs"),
+    ("sampling: {method: subset, criterion: slow_trip, max_variants: 50000, target_cov: 0.01}", "sampling.target_cov: 0.01 is below"),
+    ("sampling: {method: mc, criterion: slow_trip, max_variants: 5000}", "sampling.method: must be one of subset, is"),
+    ("sampling: {method: subset, criterion: slow_trip, max_variants: 5000}\nsamples: 100", "samples: a rare-event campaign's budget"),
+    ("sampling: {method: subset, criterion: slow_trip}", "sampling: missing required key 'max_variants'"),
+])
+def test_bad_rare_campaign_is_one_line_exit_2(tmp_path, capsys, sampling, message):
+    path = write(tmp_path, "bad", sampling)
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err and str(path) in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_rare_campaign_refuses_dask_workers(tmp_path, capsys):
+    assert main(["run", str(write(tmp_path)), "--out", str(tmp_path / "out"), "--workers", "2"]) == 2
+    assert "runs in process" in capsys.readouterr().err
