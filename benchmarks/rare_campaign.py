@@ -6,8 +6,9 @@
    with a budget of a tenth of the crude reference, against
 2. the same uncertain inputs as an ordinary crude Monte Carlo campaign (sampling: random) of
    ``--reference`` variants, with its Wilson interval;
-3. ``--deep``: a tolerance-only safety probability near 1e-6 (not closed 0.2 s after the trip), by
-   subset simulation to CoV 0.15, with its wall time.
+3. ``--deep``: a tolerance-only safety probability near 1e-6 (the valve still above 36 % of stroke
+   0.1 s after the trip), by subset simulation to CoV 0.15, with its wall time, and by importance
+   sampling as an independent cross-check.
 Prints each estimate, its 95 % interval, the variants and the wall time; whether the intervals overlap.
 """
 from __future__ import annotations
@@ -73,13 +74,20 @@ def main() -> None:
 
     if args.deep:
         profile = dict(spec["profile"])
-        profile["settings"] = {**profile["settings"], "after_s": 0.2}
-        text, _ = derived({"profile": profile, "faults": {}, "sampling": {"method": "subset", "criterion": "slow_trip",
-                           "target_cov": 0.15, "max_variants": 600_000, "samples_per_level": 500}}, name="rare_trip_deep")
-        manifest, wall = run(text, out / "deep", args.fresh)
-        r = manifest["rare"]["result"]
-        print(f"deep     not closed 0.2 s after the trip (tolerances only): P = {r['probability']:.3e}, CoV {r['cov']:.3f}, "
-              f"95 % [{r['interval'][0]:.3e}, {r['interval'][1]:.3e}], {r['variants']:,} variants, {wall:.0f} s")
+        profile["settings"] = {**profile["settings"], "after_s": 0.1}
+        # Judged while every valve is still moving (median 22 % of stroke left 0.1 s after the trip), so the
+        # margin is informative everywhere; a closed valve's end position would be a near-plateau.
+        criterion = {**spec["criteria"][0], "threshold": "36 % stroke"}
+        for method in ("subset", "is"):  # importance sampling (5 inputs) as an independent cross-check
+            sampling = {"method": method, "criterion": "slow_trip", "target_cov": 0.15, "max_variants": 600_000,
+                        **({"samples_per_level": 500} if method == "subset" else {})}
+            text, _ = derived({"profile": profile, "faults": {}, "criteria": [criterion], "sampling": sampling},
+                              name=f"rare_trip_deep_{method}")
+            manifest, wall = run(text, out / f"deep_{method}", args.fresh)
+            r = manifest["rare"]["result"]
+            print(f"deep {method:<6} above 36 % of stroke 0.1 s after the trip (tolerances only): P = {r['probability']:.3e}, "
+                  f"CoV {r['cov']:.3f}, 95 % [{r['interval'][0]:.3e}, {r['interval'][1]:.3e}], {r['variants']:,} variants, "
+                  f"{wall:.0f} s")
 
 
 if __name__ == "__main__":
