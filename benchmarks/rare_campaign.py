@@ -55,8 +55,7 @@ def main() -> None:
     out = Path(args.out)
 
     budget = args.reference // 10
-    text, spec = derived({"sampling": {**yaml.safe_load(CAMPAIGN.read_text())["sampling"], "max_variants": budget,
-                                       "target_cov": 0.25}})
+    text, spec = derived({"sampling": {**yaml.safe_load(CAMPAIGN.read_text())["sampling"], "max_variants": budget}})
     manifest, wall = run(text, out / "subset", args.fresh)
     r = manifest["rare"]["result"]
     print(f"subset   {spec['criteria'][0]['name']}: P = {r['probability']:.3e}, CoV {r['cov']:.3f}, 95 % "
