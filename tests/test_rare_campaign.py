@@ -55,8 +55,7 @@ def test_every_variant_is_stored_with_level_and_weight(subset_run):
     result = manifest["rare"]["result"]
     assert len(frame) == result["variants"] == frame["variant"].max() + 1
     assert frame["level"].min() == 0 and frame["level"].max() >= 1
-    violated = frame["margin"] <= 0
-    assert frame.loc[violated, "weight"].sum() == pytest.approx(result["probability"], rel=1e-12)
+    assert campaign_rare.weighted_probability(frame) == pytest.approx(result["probability"], rel=1e-12)
     assert frame["weight"].sum() == pytest.approx(1.0, rel=1e-12)  # subset weights: masses of a partition
     assert result["runs"] >= 10 and result["cov"] <= 0.2 * 1.3
 
@@ -79,15 +78,32 @@ def test_standard_normals_map_through_the_inverse_cdfs_and_margin_is_signed(subs
     assert (frame.loc[ok, "fail_slow_trip"].astype(bool) == (frame.loc[ok, "margin"] < 0)).all()
 
 
-def test_subset_agrees_with_crude_monte_carlo_on_the_actuator(subset_run, tmp_path):
-    c, manifest, _ = subset_run
-    result = manifest["rare"]["result"]
-    crude = load_campaign(write(tmp_path, "crude", "sampling: random\nsamples: 6000\nchunk_size: 3000"), output=tmp_path / "crude")
+@pytest.fixture(scope="module")
+def crude_reference(tmp_path_factory):
+    """The same inputs as an ordinary crude Monte Carlo campaign: P(slow_trip) with its Wilson interval."""
+    tmp_path = tmp_path_factory.mktemp("crude")
+    crude = load_campaign(write(tmp_path, "crude", "sampling: random\nsamples: 6000\nchunk_size: 3000"), output=tmp_path / "out")
     run_campaign(crude, log=lambda msg: None)
     row = summary_table(load(crude.output)).query("group == 'all variants' and criterion == 'slow_trip'").iloc[0]
+    assert 0.01 < row.probability < 0.1  # the regime these tests were set up for
+    return row
+
+
+def test_subset_agrees_with_crude_monte_carlo_on_the_actuator(subset_run, crude_reference):
+    result = subset_run[1]["rare"]["result"]
     low, high = result["interval"]
-    assert low <= row.ci_high and row.ci_low <= high, (result, row)
-    assert 0.01 < row.probability < 0.1  # the regime this test was set up for
+    assert low <= crude_reference.ci_high and crude_reference.ci_low <= high, (result, crude_reference)
+
+
+def test_importance_sampling_campaign_agrees_with_crude_monte_carlo(tmp_path, crude_reference):
+    sampling = "sampling: {method: is, criterion: slow_trip, target_cov: 0.1, max_variants: 20000}"
+    c = load_campaign(write(tmp_path, "is", sampling), output=tmp_path / "out")
+    result = run_campaign(c, log=lambda msg: None)["rare"]["result"]
+    low, high = result["interval"]
+    assert low <= crude_reference.ci_high and crude_reference.ci_low <= high, (result, crude_reference)
+    frame = load(c.output)
+    assert campaign_rare.weighted_probability(frame) == pytest.approx(result["probability"], rel=1e-12)
+    assert result["cov"] <= 0.1 * 1.3 and result["variants"] < 6000
 
 
 def test_resume_replays_the_batches_on_disk(subset_run, tmp_path, monkeypatch):
