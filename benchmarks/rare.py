@@ -66,7 +66,8 @@ def table_1(seeds: int) -> None:
 def table_2(seeds: int) -> None:
     print(f"\n# calibration over {seeds} seeds at target CoV {TARGET_COV}: exact P inside the 95 % interval, "
           f"measured CoV (sd of the estimates / exact P) against the mean reported CoV")
-    print(f"{'problem':<24} {'method':<7} {'covered':>8} {'measured CoV':>13} {'reported CoV':>13} {'Au-Beck sum':>12} {'mean P/exact':>13}")
+    print(f"{'problem':<24} {'method':<7} {'covered':>8} {'measured CoV':>13} {'reported CoV':>13} {'Au-Beck sum':>12} "
+          f"{'mean P/exact':>13}")
     for problem in reference_problems():
         options_by_method = dict(methods_for(problem))
         if problem.dim <= 20:

@@ -106,8 +106,10 @@ def cmd_validate(args) -> int:
     from .campaign.sampling import dimensions
     from .campaign.schema import load_campaign
     c = load_campaign(args.file, samples=args.samples, output=args.out)
+    size = (f"at most {c.samples:,} variants to CoV {c.rare.target_cov:g} on criterion {c.rare.criterion}" if c.rare
+            else f"{c.samples:,} variants in {c.n_chunks} chunks of {c.chunk_size}")
     print(f"{args.file}: valid. campaign '{c.name}' (hash {c.identity}): model {c.model}, profile {c.profile} "
-          f"({c.duration_s:g} s at dt {c.dt_s:g} s), {c.samples:,} variants in {c.n_chunks} chunks of {c.chunk_size}, "
+          f"({c.duration_s:g} s at dt {c.dt_s:g} s), {size}, "
           f"{c.sampling} sampling over {len(dimensions(c))} dimensions, {len(c.tolerances)} tolerances, "
           f"faults: {', '.join(c.faults) or 'none'}, criteria: {', '.join(x.name for x in c.criteria) or 'none'}; "
           f"output {c.output}")

@@ -70,7 +70,8 @@ def test_standard_normals_map_through_the_inverse_cdfs_and_margin_is_signed(subs
     np.testing.assert_allclose(frame["param_friction_coulomb_rod_n"], nominal["friction_coulomb_rod_n"] * np.exp(0.3 * z),
                                rtol=1e-9)
     np.testing.assert_allclose(frame["param_closing_spring_preload_n"],
-                               nominal["closing_spring_preload_n"] * (1 + 0.05 * frame["normal_tolerance_closing_spring_preload_n"]),
+                               nominal["closing_spring_preload_n"]
+                               * (1 + 0.05 * frame["normal_tolerance_closing_spring_preload_n"]),
                                rtol=1e-9)
     ok = frame["status"] == "ok"
     np.testing.assert_allclose(frame.loc[ok, "margin"], 0.05 * nominal["stroke_m"] - frame.loc[ok, "metric_final_position_m"],
@@ -138,15 +139,18 @@ def test_summary_prints_probability_cov_interval_and_variants(subset_run, capsys
     assert f"{r['variants']:,}" in line
 
 
+SUBSET_TO = "sampling: {method: subset, criterion: slow_trip, "
+
+
 @pytest.mark.parametrize("sampling, message", [
     ("sampling: {method: subset, criterion: hunting, max_variants: 20000}", "limit_cycle_reversals, a count"),
     ("sampling: {method: subset, criterion: late, max_variants: 20000}", "an event time"),
     ("sampling: {method: subset, criterion: slow, max_variants: 20000}", "unknown criterion 'slow' (did you mean 'slow_trip'?)"),
-    ("sampling: {method: subset, criterion: slow_trip, max_variants: 500}", "sampling.max_variants: 500 is below one level"),
-    ("sampling: {method: subset, criterion: slow_trip, max_variants: 5000}", "sampling.max_variants: 5,000 is below the 10 subset runs"),
-    ("sampling: {method: subset, criterion: slow_trip, max_variants: 50000, target_cov: 0.01}", "sampling.target_cov: 0.01 is below"),
+    (SUBSET_TO + "max_variants: 500}", "sampling.max_variants: 500 is below one level"),
+    (SUBSET_TO + "max_variants: 5000}", "sampling.max_variants: 5,000 is below the 10 subset runs"),
+    (SUBSET_TO + "max_variants: 50000, target_cov: 0.01}", "sampling.target_cov: 0.01 is below"),
     ("sampling: {method: mc, criterion: slow_trip, max_variants: 5000}", "sampling.method: must be one of subset, is"),
-    ("sampling: {method: subset, criterion: slow_trip, max_variants: 5000}\nsamples: 100", "samples: a rare-event campaign's budget"),
+    (SUBSET_TO + "max_variants: 5000}\nsamples: 100", "samples: a rare-event campaign's budget"),
     ("sampling: {method: subset, criterion: slow_trip}", "sampling: missing required key 'max_variants'"),
 ])
 def test_bad_rare_campaign_is_one_line_exit_2(tmp_path, capsys, sampling, message):
