@@ -133,6 +133,9 @@ def _criticality(rows: list[dict]) -> pd.DataFrame:
 def build_report(folder: str | Path, make_figures: bool = True) -> Report:
     folder = Path(folder)
     manifest = read_manifest(folder)
+    if "rare" in manifest:  # subset / IS variants are a weighted, deliberately biased sample: counts would mislead
+        raise InputError(f"{folder}: rare-event results ({manifest['rare']['method']}); the FMEA report does not use "
+                         f"weighted variants yet: `sims summary {folder}` prints the estimate")
     frame = load(folder, columns=_columns(folder, manifest))
     campaign, anchors = _campaign(folder, frame, manifest)
     sources = {k: resolve_table(k, campaign.fmea, anchors) for k in ("occurrence_table", "detection_table", "action_priority_table")}

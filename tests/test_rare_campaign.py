@@ -161,6 +161,14 @@ def test_bad_rare_campaign_is_one_line_exit_2(tmp_path, capsys, sampling, messag
     assert not (tmp_path / "out").exists()
 
 
+def test_fmea_report_refuses_weighted_variants_in_one_line(subset_run, capsys):
+    from fmea.cli import main as fmea_main
+    c = subset_run[0]
+    assert fmea_main(["report", str(c.output), "--out", str(c.output.parent / "report")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "rare-event results (subset)" in err and "sims summary" in err
+
+
 def test_rare_campaign_refuses_dask_workers(tmp_path, capsys):
     assert main(["run", str(write(tmp_path)), "--out", str(tmp_path / "out"), "--workers", "2"]) == 2
     assert "runs in process" in capsys.readouterr().err
