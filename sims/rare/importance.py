@@ -126,7 +126,7 @@ def _estimate(ratio: np.ndarray, failed: np.ndarray) -> tuple[float, float]:
 
 def cross_entropy(calls: LimitStateCalls, target_cov: float, rng: np.random.Generator, samples_per_level: int,
                   mixture_components: int) -> RareEventResult:
-    """CE-GM importance sampling until the CoV reaches ``target_cov`` or the budget is spent (see module doc)."""
+    """CE-GM importance sampling to ``target_cov`` (the sample size by Stein's two-stage rule; see the module doc)."""
     n = samples_per_level
     dim = calls.dim
     proposal = GaussianMixture.standard_normal(dim)

@@ -188,6 +188,8 @@ def subset_simulation(calls: LimitStateCalls, target_cov: float, rng: np.random.
         try:
             run, lam = _one_run(calls, rng, n, len(runs), lam)
         except _BudgetExhausted as stop:
+            if len(runs) >= MIN_RUNS:  # a run longer than any before: keep the finished ones (its calls weigh 0)
+                break
             raise InputError(f"max_calls = {calls.max_calls:,} is spent at subset level {stop.level} (threshold "
                              f"{stop.threshold:.4g}, P < {CONDITIONAL_PROBABILITY ** stop.level:.0e}); raise max_calls") from None
         runs.append(run)
