@@ -3,8 +3,13 @@ replayed resume, agreement with crude Monte Carlo on the actuator, ``sims summar
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -124,6 +129,26 @@ def test_resume_replays_the_batches_on_disk(subset_run, tmp_path, monkeypatch):
     replayed_rows = sum(v["rows"] for k, v in partial["chunks"].items())
     assert sum(simulated) == manifest["rare"]["result"]["variants"] - replayed_rows
     assert load(copy)["weight"].tolist() == frame["weight"].tolist()
+
+
+def test_sigkill_and_rerun_equals_the_uninterrupted_run(subset_run, tmp_path):
+    c, manifest, frame = subset_run
+    killed = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "sims.cli", "run", c.file, "--out", str(killed)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while time.time() < deadline and len(list(killed.glob("chunk-*.parquet"))) < 20:
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    n_before = len(list(killed.glob("chunk-*.parquet")))
+    assert 20 <= n_before < len(manifest["chunks"]), "the run must be killed mid-way for this test to mean anything"
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    resumed = json.loads((killed / "_manifest.json").read_text())
+    assert resumed["rare"]["result"] == manifest["rare"]["result"]
+    again = load(killed)
+    assert again["variant"].is_unique and again[["margin", "weight", "level"]].equals(frame[["margin", "weight", "level"]])
+    assert not list(killed.glob(".*tmp*"))
 
 
 def test_summary_prints_probability_cov_interval_and_variants(subset_run, capsys):
