@@ -27,12 +27,13 @@ Coefficient of variation. Au & Beck (2001) eqs. 27-29 give each level's
 delta_j^2 = (1 - p_j) / (N p_j) (1 + gamma_j), gamma_j = 2 sum_k (1 - k N_c / N) rho_j(k), from the
 indicator correlation along the chains; it is computed for every level (``Level.cov``, ``Level.gamma``).
 Summing the delta_j^2 treats the levels as uncorrelated, and on the reference problems
-(sims/rare/problems.py, docs/rare.md) that sum under-reports the scatter of the estimate by 25-45 %
-(the levels are correlated through their seeds). So the reported CoV is measured instead: the method
-makes R >= 10 independent runs of N samples per level and reports the mean, with CoV s / (sqrt(R) P)
-from the runs' sample standard deviation s and a Student-t (R - 1 degrees of freedom) log-normal
-interval. The number of runs follows Stein's two-stage rule: 10 runs, then as many as their scatter
-says the target needs (repeated if the target is still missed and the budget allows).
+(sims/rare/problems.py, docs/rare.md) that sum under-reports the scatter of the estimate by up to
+40 % (the levels are correlated through their seeds). So the reported CoV is measured instead: the
+method makes R >= 10 independent runs of N samples per level and reports the mean, with CoV
+s / (sqrt(R) P) from the runs' sample standard deviation s (or Au & Beck's figure pooled over the
+runs, if larger: ten runs can happen to agree) and a Student-t (R - 1 degrees of freedom) log-normal
+interval. The number of runs follows Stein's two-stage rule: 10 runs, then, decided once, as many as
+their scatter says the target needs, plus 20 %.
 """
 from __future__ import annotations
 
