@@ -138,8 +138,10 @@ def cmd_validate(args) -> int:
     from .guards import check_campaign
     c = load_campaign(args.file, samples=args.samples, output=args.out)
     est = check_campaign(c, args.max_memory_gb, args.max_disk_gb)
+    size = (f"at most {c.samples:,} variants to CoV {c.rare.target_cov:g} on criterion {c.rare.criterion}" if c.rare
+            else f"{c.samples:,} variants in {c.n_chunks} chunks of {c.chunk_size}")
     print(f"{args.file}: valid. campaign '{c.name}' (hash {c.identity}): model {c.model}, profile {c.profile} "
-          f"({c.duration_s:g} s, {c.solver.describe()}), {c.samples:,} variants in {c.n_chunks} chunks of {c.chunk_size}, "
+          f"({c.duration_s:g} s, {c.solver.describe()}), {size}, "
           f"{c.sampling} sampling over {len(dimensions(c))} dimensions, {len(c.tolerances)} tolerances, "
           f"faults: {', '.join(c.faults) or 'none'}, criteria: {', '.join(x.name for x in c.criteria) or 'none'}; "
           f"output {c.output}; {est.text()}")
@@ -152,7 +154,9 @@ def cmd_run(args) -> int:
     from .guards import check_campaign
     c = load_campaign(args.file, samples=args.samples, output=args.out)
     check_campaign(c, args.max_memory_gb, args.max_disk_gb)
-    if args.workers is not None or args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"):
+    if c.rare is not None and (args.workers is not None or args.scheduler):
+        raise InputError(f"{args.file}: sampling.method {c.rare.method} runs in process; drop --workers/--scheduler")
+    if c.rare is None and (args.workers is not None or args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")):
         from .campaign.distributed import run_campaign_dask
         manifest = run_campaign_dask(c, workers=args.workers, scheduler=args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"))
     else:
@@ -165,6 +169,9 @@ def cmd_run(args) -> int:
 def cmd_summary(args) -> int:
     from .results import load, summary_table
     frame = load(args.folder)
+    if "rare" in frame.attrs["manifest"]:  # subset simulation / importance sampling: weighted variants
+        from .campaign.rare import print_summary
+        return print_summary(frame)
     table = summary_table(frame)
     done = frame.attrs["variants_done"]
     total = frame.attrs["manifest"]["samples"]

@@ -83,15 +83,25 @@ def check_budget(est: Estimate, max_memory_gb: float | None, max_disk_gb: float 
                          f"(raise it with --max-disk-gb, or run fewer samples)")
 
 
+# Accepted steps per simulated second under error control at the default tolerance (median of 60 faulted
+# st_lp variants on the consecutive ramps: 9,548 steps in 20 s, the population of tests/test_accuracy.py).
+ADAPTIVE_STEPS_PER_S = 500.0
+
+
+def solver_steps(solver, duration_s: float) -> float:
+    """Steps of one variant: duration / dt at a fixed step, the measured typical count under error control."""
+    return duration_s / solver.fixed_dt_s if solver.fixed_dt_s else duration_s * ADAPTIVE_STEPS_PER_S
+
+
 def campaign_estimate(c) -> Estimate:
     from .campaign.sampling import dimensions
     from .models import get_model
     spec = get_model(c.model)
-    steps = c.duration_s / c.dt_s
+    steps = solver_steps(c.solver, c.duration_s)
     n_cols = 1 + len(c.tolerances) + 3 * len(c.faults) + len(spec.metric_names) + len(c.criteria) + 2
     per_variant = 8.0 * (2 * len(spec.table) + len(spec.metric_names) + CHUNK_COPIES * n_cols)
     chunk = min(c.chunk_size, c.samples)
-    memory = chunk * per_variant + 8.0 * GRID_ARRAYS * (steps + 1)
+    memory = chunk * per_variant + (8.0 * GRID_ARRAYS * (steps + 1) if c.solver.fixed_dt_s else 0.0)
     if c.sampling == "lhs":
         memory += 8.0 * c.samples * len(dimensions(c))
     disk = 8.0 * c.samples * n_cols + c.n_chunks * (CHUNK_OVERHEAD_BYTES + len(c.text))
@@ -103,8 +113,8 @@ def check_campaign(c, max_memory_gb: float | None = None, max_disk_gb: float | N
                    where: str | None = None) -> Estimate:
     """Estimate and check a campaign's budget; the message names the campaign file and what drives the need."""
     est = campaign_estimate(c)
-    drivers = (f"samples {c.samples:,}, chunk_size {c.chunk_size:,}, {est.steps:,.0f} steps (duration {c.duration_s:g} s / "
-               f"dt {c.dt_s:g} s)")
+    drivers = (f"samples {c.samples:,}, chunk_size {c.chunk_size:,}, about {est.steps:,.0f} steps (duration "
+               f"{c.duration_s:g} s, {c.solver.describe()})")
     check_budget(est, max_memory_gb, max_disk_gb, f"{where or c.file}: {drivers}")
     return est
 

@@ -283,6 +283,7 @@ class Campaign:
     description: str = ""
     metric_settings: dict = field(default_factory=dict)
     fmea: dict = field(default_factory=dict)  # item, function, mission_time_h, custom rating tables (for fmea report)
+    rare: object = None  # sims.campaign.rare.RareSampling when `sampling` is a rare-event mapping
 
     @property
     def identity(self) -> str:
@@ -314,7 +315,9 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
     raw = load_yaml(text, where.file)
     if raw is None:
         raise where.error("empty file")
-    spec = _mapping(raw, where, TOP_KEYS, ("name", "model", "profile", "samples"))
+    # A rare-event `sampling` mapping (sims/campaign/rare.py) has its own budget, sampling.max_variants.
+    rare_spec = raw["sampling"] if isinstance(raw, dict) and isinstance(raw.get("sampling"), dict) else None
+    spec = _mapping(raw, where, TOP_KEYS, ("name", "model", "profile") + (("samples",) if rare_spec is None else ()))
     name = spec["name"]
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}", name):
         raise (where / "name").error("must be a word of letters, digits, '_', '-' or '.', starting with a letter or digit")
@@ -371,7 +374,9 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         solver = Solver(rtol=_number(solver_spec.get("rtol", DEFAULT_RTOL), solver_where / "rtol", 1e-12, 0.1),
                         atol=_number(solver_spec.get("atol", DEFAULT_ATOL), solver_where / "atol", 0.0, strict_low=True))
 
-    n = samples if samples is not None else spec["samples"]
+    if rare_spec is not None and "samples" in spec:
+        raise (where / "samples").error("a rare-event campaign's budget is sampling.max_variants; remove samples")
+    n = samples if samples is not None else spec.get("samples", 1)
     n_where = _Where("--samples") if samples is not None else where / "samples"
     if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
         raise n_where.error(f"must be a positive integer, got {n!r}")
@@ -379,7 +384,7 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
         raise (where / "seed").error(f"must be an integer in [0, 2^63), got {seed!r}")
     sampling = spec.get("sampling", "random")
-    if sampling not in SAMPLINGS:
+    if rare_spec is None and sampling not in SAMPLINGS:
         raise (where / "sampling").error(f"must be one of {', '.join(SAMPLINGS)}, got {sampling!r}")
     chunk = spec.get("chunk_size", 4096)
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk <= 0:
@@ -513,8 +518,15 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
             raise (where / "fmea" / key).error("must be a file path" if key.endswith("_table") else "must be text")
 
     out = Path(output) if output is not None else Path(spec.get("output", f"results/{name}"))
+    if rare_spec is not None:
+        from .rare import parse_rare_sampling
+        rare = parse_rare_sampling(rare_spec, where / "sampling", criteria, model, tolerances, faults,
+                                   budget_override=samples)
+        sampling, n = rare.method, rare.max_variants
+    else:
+        rare = None
     return Campaign(file=str(path), text=text, name=name, model=model.name, parameters=parameters, profile=prof_name,
                     profile_settings=prof_settings, duration_s=profile.duration_s, solver=solver, samples=int(n), seed=seed,
                     sampling=sampling, chunk_size=chunk, tolerances=tolerances, faults=faults, criteria=criteria,
                     monitors=monitors, output=out, description=str(spec.get("description", "")), metric_settings=settings,
-                    fmea=dict(fmea))
+                    fmea=dict(fmea), rare=rare)
