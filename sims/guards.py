@@ -98,7 +98,7 @@ def campaign_estimate(c) -> Estimate:
     from .models import get_model
     spec = get_model(c.model)
     steps = solver_steps(c.solver, c.duration_s)
-    n_cols = 1 + len(c.tolerances) + 3 * len(c.faults) + len(spec.metric_names) + len(c.criteria) + 2
+    n_cols = 1 + len(c.tolerances) + 3 * len(c.faults) + len(spec.metric_names) + 3 + len(c.criteria) + 2  # 3: solver_*
     per_variant = 8.0 * (2 * len(spec.table) + len(spec.metric_names) + CHUNK_COPIES * n_cols)
     chunk = min(c.chunk_size, c.samples)
     memory = chunk * per_variant + (8.0 * GRID_ARRAYS * (steps + 1) if c.solver.fixed_dt_s else 0.0)

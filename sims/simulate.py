@@ -85,11 +85,6 @@ def simulate(model: str = "st_lp", profile="consecutive_ramps", n_variants: int 
         if not (sample_rate_hz > 0 and np.isfinite(sample_rate_hz)):
             raise InputError(f"sample rate: must be a finite number > 0 Hz, got {sample_rate_hz!r}")
         record_dt = 1.0 / sample_rate_hz
-        if not solver.adaptive:
-            ratio = record_dt / solver.fixed_dt_s
-            if abs(ratio - round(ratio)) > 1e-6 * ratio or round(ratio) < 1:
-                raise InputError(f"sample rate: {sample_rate_hz:g} Hz is not the step rate ({1 / solver.fixed_dt_s:g} Hz) "
-                                 f"divided by a whole number")
     record = tuple(r for r in record if 0 <= r < params.shape[1])
     metrics, status, cols, traces, stats = run_kernel(model, params, prof, solver,
                                                       metric_settings(prof, metric_overrides, model=model),

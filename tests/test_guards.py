@@ -30,10 +30,11 @@ def test_estimates_against_hand_counts(tmp_path):
     path.write_text(CAMPAIGN)
     c = load_campaign(path)
     est = campaign_estimate(c)
-    # 3 s at the profile's dt; 40 variants; columns: variant + 1 tolerance + 3 x 2 faults + 12 metrics + 2 criteria + 2
-    steps = 3.0 / c.dt_s
+    # 3 s under error control at the measured 500 steps per simulated second; 40 variants; columns: variant +
+    # 1 tolerance + 3 x 2 faults + 12 metrics + 3 solver statistics + 2 criteria + 2
+    steps = 3.0 * 500.0
     assert est.steps == pytest.approx(steps)
-    assert est.disk_bytes == pytest.approx(8.0 * 40 * 24 + 2 * (16384 + len(c.text)))
+    assert est.disk_bytes == pytest.approx(8.0 * 40 * 27 + 2 * (16384 + len(c.text)))
     assert est.seconds == pytest.approx(40 * steps / 1.2e7)
     sim = simulate_estimate("st_lp", 20.0, 5e-4, 1)
     assert sim.memory_bytes == pytest.approx(8 * 5 * 40001 + 3 * 8 * 40001 * 14)

@@ -35,7 +35,8 @@ from .. import rare as rare_methods
 from ..models import get_model
 from ..parameters import InputError
 from ..traces import atomic_write_bytes
-from .run import MANIFEST, _parquet_bytes, chunk_file, code_version, evaluate_variants
+from .chunks import chunk_bytes
+from .run import MANIFEST, chunk_file, code_version, evaluate_variants
 from .sampling import dimensions, variants_from_uniforms
 from .schema import U_CLIP, Campaign, _mapping, _number, _Where
 
@@ -164,11 +165,22 @@ class KernelLimitState:
             frame[name] = z[:, j]
         frame["margin"] = margin
         frame["batch"] = np.full(len(z), k, dtype=np.int64)
-        atomic_write_bytes(self.c.output / chunk_file(k), _parquet_bytes(frame, self.c, self.version))
+        atomic_write_bytes(self.c.output / chunk_file(k), _batch_bytes(frame, self.c, self.version, k, first))
         self.manifest["chunks"][str(k)] = {"file": chunk_file(k), "rows": len(frame)}
         _write_manifest(self.c.output, self.manifest)
         self.log(f"batch {k}: {len(z):,} variants ({self.variants:,} so far)")
         return margin
+
+
+def _batch_bytes(frame: pd.DataFrame, c, version: str, k: int, first: int) -> bytes:
+    """A batch's Parquet bytes with the campaign identity, its index and its variant range (the chunk
+    metadata of sims.campaign.chunks; batches of a rare-event run differ in size, so the range is the
+    batch's own, not chunk_size-based)."""
+    import pyarrow as pa
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    return chunk_bytes(table, {"campaign_yaml": c.text, "campaign_hash": c.identity, "campaign_name": c.name,
+                               "code_version": version, "model": c.model, "chunk_index": k, "variant_start": first,
+                               "variant_stop": first + len(frame)})
 
 
 def _write_manifest(folder: Path, manifest: dict) -> None:
@@ -226,7 +238,7 @@ def run_rare_campaign(c: Campaign, log=lambda msg: print(msg, file=sys.stderr)) 
         rows = slice(offset, offset + len(frame))
         frame["level"] = result.sample_level[rows]
         frame["weight"] = result.sample_weight[rows]
-        atomic_write_bytes(path, _parquet_bytes(frame, c, manifest["code_version"]))
+        atomic_write_bytes(path, _batch_bytes(frame, c, manifest["code_version"], k, offset))
         offset += len(frame)
     manifest["rare"]["result"] = {
         "probability": result.probability, "cov": result.cov, "interval": list(result.interval),

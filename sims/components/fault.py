@@ -28,3 +28,15 @@ def fault_level(t, severity, onset_s, inv_ramp):
     """
     is_step = min(max(inv_ramp - 0.5 * STEP_INV_RAMP, 0.0), 1.0)  # 1 for a step fault, 0 for a ramp
     return severity * min(max((t - onset_s) * inv_ramp + is_step, 0.0), 1.0)
+
+
+@jit
+def fault_events(severity, onset_s, ramp_s):
+    """The times a fault's level kinks or jumps (its onset and its ramp end) [s]; none (-1) when absent.
+
+    The block loop lands a step on each (sims.core.block_loop). An absent fault (severity 0) adds no
+    event, so a variant without it integrates exactly as if the family did not exist (bitwise).
+    """
+    if severity > 0.0:
+        return onset_s, onset_s + ramp_s
+    return -1.0, -1.0

@@ -74,16 +74,20 @@ def _segment_lines(t: np.ndarray, y: np.ndarray, knots: np.ndarray, step_s: floa
     of a step (which no line fits) pull the values of the holds either side.
     The jumps left at ramp corners are at the averaged noise level. A step (an
     interval shorter than ``step_s`` changing by more than ``step_ma``) keeps
-    its raw samples: a line through a step would move its time by up to half
-    a block.
+    its raw samples, each held from its own time on: a line through a step
+    would move its time by up to half a block.
     """
     times, values = [], []
     for k in range(knots.size - 1):
         lo, hi = knots[k], knots[k + 1]
         sel = (t >= lo) & (t <= hi)
         if hi - lo <= step_s and abs(np.interp(hi, t, y) - np.interp(lo, t, y)) > step_ma:
-            times += list(t[sel])
-            values += list(y[sel])
+            # Each sample's value from that sample on (a jump at every sample): the kernel follows the
+            # command exactly in time, and a line between two samples of a jump would move the jump by
+            # half a sample on average (measured: 6 um RMS instead of the 2 um noise on a clean case).
+            ts, ys = t[sel], y[sel]
+            times += [ts[0]] + [x for x in ts[1:] for _ in (0, 1)]
+            values += [ys[0]] + [v for j in range(1, ys.size) for v in (ys[j - 1], ys[j])]
             continue
         if sel.sum() >= 3:
             slope, icpt = np.polyfit(t[sel] - lo, y[sel], 1)

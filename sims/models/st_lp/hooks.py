@@ -1,6 +1,7 @@
 """What ``st_lp`` hands to the shared block loop (sims.core.block_loop): its Jacobian approximation
 and block solve, its monitor signals and its event times. The physics is in ``rhs.py``."""
 from ...components._jit import jit
+from ...components.fault import fault_events as fault_event_times
 from ...components.fault import fault_level
 from ...core.ros2 import arrowhead_solve
 from .rhs import (
@@ -11,6 +12,8 @@ from .rhs import (
 # Typical magnitude of each state [Pa, m, m/s, Pa, Pa, m, m/s, m]: the scale of atol and of the reference's atol.
 STATE_SCALE = (1e5, 1e-2, 1e-1, 1e5, 1e5, 1e-2, 1e-1, 1e-2)
 STROKE_ROW = IX.stroke_m
+FAULT_SEVERITIES = (IX.fault_contamination_friction_severity, IX.fault_spool_sticking_severity, IX.fault_spring_loss_severity,
+                    IX.fault_leakage_severity, IX.fault_decalibration_severity)
 FAULT_ONSETS = (IX.fault_contamination_friction_onset_s, IX.fault_spool_sticking_onset_s, IX.fault_spring_loss_onset_s,
                 IX.fault_leakage_onset_s, IX.fault_decalibration_onset_s)
 FAULT_RAMPS = (IX.fault_contamination_friction_ramp_s, IX.fault_spool_sticking_ramp_s, IX.fault_spring_loss_ramp_s,
@@ -55,14 +58,15 @@ def monitor(blk, lane, stride, t, command_ma, supply_factor, s):
 
 @jit
 def fault_events(blk, lane, stride):
-    """Onset and ramp end of each fault family [s] (the steps land on them)."""
+    """Onset and ramp end of each present fault family [s] (the steps land on them)."""
     def p(i):
         return blk[i * stride + lane]
-    return (p(FAULT_ONSETS[0]), p(FAULT_ONSETS[0]) + p(FAULT_RAMPS[0]),
-            p(FAULT_ONSETS[1]), p(FAULT_ONSETS[1]) + p(FAULT_RAMPS[1]),
-            p(FAULT_ONSETS[2]), p(FAULT_ONSETS[2]) + p(FAULT_RAMPS[2]),
-            p(FAULT_ONSETS[3]), p(FAULT_ONSETS[3]) + p(FAULT_RAMPS[3]),
-            p(FAULT_ONSETS[4]), p(FAULT_ONSETS[4]) + p(FAULT_RAMPS[4]))
+    a0, b0 = fault_event_times(p(FAULT_SEVERITIES[0]), p(FAULT_ONSETS[0]), p(FAULT_RAMPS[0]))
+    a1, b1 = fault_event_times(p(FAULT_SEVERITIES[1]), p(FAULT_ONSETS[1]), p(FAULT_RAMPS[1]))
+    a2, b2 = fault_event_times(p(FAULT_SEVERITIES[2]), p(FAULT_ONSETS[2]), p(FAULT_RAMPS[2]))
+    a3, b3 = fault_event_times(p(FAULT_SEVERITIES[3]), p(FAULT_ONSETS[3]), p(FAULT_RAMPS[3]))
+    a4, b4 = fault_event_times(p(FAULT_SEVERITIES[4]), p(FAULT_ONSETS[4]), p(FAULT_RAMPS[4]))
+    return (a0, b0, a1, b1, a2, b2, a3, b3, a4, b4)
 
 
 @jit

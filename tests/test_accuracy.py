@@ -1,0 +1,209 @@
+"""Error-controlled integration: every variant within its stated accuracy, faulted ones included.
+
+The expectation in each test is independent of the kernel: scipy's solve_ivp (Radau, rtol 1e-8) on the
+same right-hand side, a closed-form order, or metrics recomputed from a fine reference trace.
+"""
+import numpy as np
+import pytest
+
+from sims import simulate
+from sims.campaign.sampling import sample_chunk
+from sims.campaign.schema import load_campaign
+from sims.core.solver import DEFAULT_ATOL, DEFAULT_RTOL
+from sims.models import get_model
+from sims.core.block_loop import generated_models, kernel_path, render
+
+SHIPPED = "campaigns/fault_sweep_overnight.yaml"
+
+
+def faulted_population(model: str, n: int, duration_s: float, seed: int) -> np.ndarray:
+    """n variants: the shipped tolerances (st_lp) or defaults, and every fault family of the model
+    present with probability 1/2, severity uniform 0-1, onset at the start (1/3), at a time during
+    the test (1/3) or as a drift over 10-50 % of the test (1/3)."""
+    spec = get_model(model)
+    table = spec.table
+    rng = np.random.default_rng(seed)
+    if model == "st_lp":
+        c = load_campaign(SHIPPED, samples=n)
+        params, _cols = sample_chunk(c, 0, n)
+        params = params.copy()
+    else:
+        params = table.build(n)
+    for family in spec.fault_families:
+        present = rng.uniform(size=n) < 0.5
+        kind = rng.integers(0, 3, n)
+        columns = {
+            "severity": np.where(present, rng.uniform(0.0, 1.0, n), 0.0),
+            "onset_s": np.where(kind == 0, 0.0, rng.uniform(0.1, 0.8, n) * duration_s),
+            "ramp_s": np.where(kind == 2, rng.uniform(0.1, 0.5, n) * duration_s, 0.0),
+        }
+        for key, values in columns.items():
+            name = f"fault_{family}_{key}"
+            if name in table.names:
+                params[table.names.index(name)] = values
+    return params
+
+
+def position_errors(model: str, profile_name: str, params: np.ndarray) -> np.ndarray:
+    """Max |position - Radau reference| of each variant, in fractions of its stroke (2 kHz samples)."""
+    spec = get_model(model)
+    n = params.shape[1]
+    res = simulate(model, profile_name, params=params, record=tuple(range(n)))
+    assert (res.status == 0).all()
+    stroke = params[spec.table.names.index(spec.stroke_parameter)]
+    errors = np.empty(n)
+    for i in range(n):
+        trace = res.traces[i]
+        ref, info = spec.solve_reference(spec, params[:, i], res.profile, trace.time_s.to_numpy(), method="Radau",
+                                         rtol=1e-8, atol_scale=1e-9)
+        assert info["success"]
+        errors[i] = np.max(np.abs(trace.position_m.to_numpy() - ref[:, 0])) / stroke[i]
+    return errors
+
+
+POPULATIONS = [("st_lp", "step", 60), ("st_lp", "consecutive_ramps", 60), ("st_lp", "trip", 60),
+               ("servo", "step", 60), ("eha", "step", 60), ("eha", "consecutive_ramps", 60)]
+
+
+@pytest.mark.parametrize("model,profile_name,n", POPULATIONS)
+def test_faulted_population_within_stated_accuracy(model, profile_name, n):
+    """Default tolerance: <= 0.1 % of stroke for >= 99 % of the variants, <= 0.5 % for every one."""
+    duration = get_model(model).profiles.build_profile(profile_name).duration_s
+    errors = position_errors(model, profile_name, faulted_population(model, n, duration, seed=7))
+    assert np.mean(errors <= 0.001) >= 0.99, np.sort(errors)[-5:]
+    assert errors.max() <= 0.005
+
+
+@pytest.mark.parametrize("severity", [0.25, 0.5])
+def test_reviewer_case_sticking_spool_on_a_step(severity):
+    """The review's case: step profile, spool sticking 0.25 / 0.5 (fixed 0.5 ms was 10-26 % of stroke off)."""
+    spec = get_model("st_lp")
+    res = simulate("st_lp", "step", overrides={"fault_spool_sticking_severity": severity})
+    trace = res.traces[0]
+    t = trace.time_s.to_numpy()
+    ref, _info = spec.solve_reference(spec, res.params[:, 0], res.profile, t, method="Radau", rtol=1e-9, atol_scale=1e-10)
+    stroke = spec.table.by_name["stroke_m"].default
+    assert np.max(np.abs(trace.position_m.to_numpy() - ref[:, 0])) <= 0.001 * stroke
+    # steady error (mean over the last 0.5 s, as the metric) on the same side of the 2 %-of-stroke offset criterion
+    window = t >= res.profile.duration_s - 0.5
+    demand = res.profile.step_to_frac * stroke
+    ref_error = np.mean(ref[window, 1] - demand)  # the LVDT reading, what the metric uses
+    assert (abs(res.metrics.steady_state_error_m[0]) > 0.02 * stroke) == (abs(ref_error) > 0.02 * stroke)
+    assert res.metrics.steady_state_error_m[0] == pytest.approx(ref_error, abs=0.001 * stroke)
+
+
+def test_error_falls_with_tolerance_at_the_method_order():
+    """ROS34PW2 (order 3, embedded order 2): h ~ tol^(1/3), so the global error ~ h^3 ~ tol (slope 1 in log-log).
+
+    Smooth case: a healthy actuator on the sine test (no kinks inside the steps)."""
+    spec = get_model("st_lp")
+    tols = np.array([1e-4, 1e-5, 1e-6])
+    errors = []
+    ref = None
+    for tol in tols:
+        res = simulate("st_lp", "sine", rtol=tol, atol=tol)
+        trace = res.traces[0]
+        if ref is None:
+            ref = spec.solve_reference(spec, res.params[:, 0], res.profile, trace.time_s.to_numpy(), method="Radau",
+                                       rtol=1e-11, atol_scale=1e-12)[0]
+        errors.append(np.max(np.abs(trace.position_m.to_numpy() - ref[:, 0])))
+    slope = np.polyfit(np.log10(tols), np.log10(errors), 1)[0]
+    assert 0.7 <= slope <= 1.3, (errors, slope)
+
+
+def test_fixed_step_converges_at_order_three():
+    """At a fixed step (samples at the step ends, no interpolation) halving h divides the error by ~2^3."""
+    spec = get_model("st_lp")
+    errors = []
+    for dt in (2e-3, 1e-3, 5e-4):
+        res = simulate("st_lp", "sine", dt_s=dt, sample_rate_hz=1.0 / 2e-3)
+        trace = res.traces[0]
+        ref = spec.solve_reference(spec, res.params[:, 0], res.profile, trace.time_s.to_numpy(), method="Radau",
+                                   rtol=1e-11, atol_scale=1e-12)[0]
+        errors.append(np.max(np.abs(trace.position_m.to_numpy() - ref[:, 0])))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all((orders > 2.4) & (orders < 3.6)), (errors, orders)
+
+
+def _crossing(t, y, level, after, rising=True):
+    """First time after ``after`` the sampled y crosses ``level`` (linear interpolation between samples)."""
+    i0 = np.searchsorted(t, after, side="right")
+    above = y[i0:] >= level if rising else y[i0:] < level
+    k = int(np.argmax(above))
+    assert above[k]
+    j = i0 + k
+    return t[j - 1] + (t[j] - t[j - 1]) * (level - y[j - 1]) / (y[j] - y[j - 1])
+
+
+def test_step_metrics_match_a_fine_reference_trace():
+    """Rise and settling times from the variable-step kernel against the same definitions applied to a
+    20 kHz Radau trace: within one 2 kHz sample (0.5 ms); overshoot within 0.05 % of the step."""
+    spec = get_model("st_lp")
+    res = simulate("st_lp", "step", overrides={"fault_contamination_friction_severity": 0.6})
+    prof = res.profile
+    t = np.arange(0.0, prof.duration_s + 1e-12, 5e-5)
+    ref = spec.solve_reference(spec, res.params[:, 0], prof, t, method="Radau", rtol=1e-9, atol_scale=1e-10)[0]
+    y = ref[:, 1]  # measured (LVDT) position: what the metrics use
+    stroke = spec.table.by_name["stroke_m"].default
+    y_from, y_to = prof.step_from_frac * stroke, prof.step_to_frac * stroke
+    span = y_to - y_from
+    t10 = _crossing(t, y, y_from + 0.1 * span, prof.step_time_s)
+    t90 = _crossing(t, y, y_from + 0.9 * span, prof.step_time_s)
+    m = res.metrics.iloc[0]
+    assert m.rise_time_s == pytest.approx(t90 - t10, abs=5e-4)
+    outside = np.abs(y - y_to) > 0.02 * abs(span)
+    last_out = t[np.flatnonzero(outside & (t > prof.step_time_s))[-1] + 1]
+    assert m.settling_time_s == pytest.approx(last_out - prof.step_time_s, abs=5e-4)
+    peak = (np.max(y[t > prof.step_time_s]) - y_to) / span * 100
+    assert m.overshoot_pct == pytest.approx(max(peak, 0.0), abs=0.05)
+
+
+def test_trip_closure_and_alarm_times_match_a_fine_reference_trace():
+    spec = get_model("st_lp")
+    res = simulate("st_lp", "trip", overrides={"fault_spring_loss_severity": 0.7})
+    prof = res.profile
+    t = np.arange(0.0, prof.duration_s + 1e-12, 5e-5)
+    ref = spec.solve_reference(spec, res.params[:, 0], prof, t, method="Radau", rtol=1e-9, atol_scale=1e-10)[0]
+    stroke = spec.table.by_name["stroke_m"].default
+    closed = _crossing(t, ref[:, 1], 0.05 * stroke, prof.trip_time_s, rising=False)
+    assert res.metrics.trip_closure_time_s[0] == pytest.approx(closed - prof.trip_time_s, abs=5e-4)
+
+
+def test_position_alarm_time_matches_a_fine_reference_trace():
+    """Delay-qualified alarm: first time |e| > band has lasted the delay, e from the fine reference."""
+    spec = get_model("st_lp")
+    res = simulate("st_lp", "consecutive_ramps", overrides={"fault_leakage_severity": 1.0, "fault_leakage_ramp_s": 6.0,
+                                                            "fault_leakage_onset_s": 2.0})
+    prof = res.profile
+    m = res.metrics.iloc[0]
+    assert np.isfinite(m.position_alarm_time_s)  # the case exercises the alarm
+    t = np.arange(0.0, prof.duration_s + 1e-12, 5e-5)
+    ref = spec.solve_reference(spec, res.params[:, 0], prof, t, method="Radau", rtol=1e-9, atol_scale=1e-10)[0]
+    stroke = spec.table.by_name["stroke_m"].default
+    demand = (ref[:, -1] - 4.0) / 16.0 * stroke  # command_ma is the last output
+    e = np.abs(ref[:, 1] - demand)
+    band, delay = 0.03 * stroke, 0.2  # the metric defaults (sims.core.metrics.SETTINGS)
+    above = (e > band) & (t >= 0.5)
+    start = None
+    for k in range(1, t.size):
+        if above[k] and not above[k - 1]:
+            start = t[k - 1] + (t[k] - t[k - 1]) * (band - e[k - 1]) / (e[k] - e[k - 1])
+        if not above[k]:
+            start = None
+        if start is not None and t[k] >= start + delay:
+            break
+    assert m.position_alarm_time_s == pytest.approx(start + delay, abs=5e-4)
+
+
+def test_results_carry_solver_statistics():
+    res = simulate("st_lp", "step", n_variants=3, overrides={"fault_spool_sticking_severity": np.array([0.0, 0.5, 1.0])})
+    m = res.metrics
+    assert (m.solver_steps_accepted > 100).all() and (m.solver_steps_rejected >= 0).all()
+    assert (m.solver_error_estimate_max <= 1.0).all()  # every accepted step met the tolerance
+    assert res.solver.rtol == DEFAULT_RTOL and res.solver.atol == DEFAULT_ATOL
+
+
+@pytest.mark.parametrize("model", sorted(generated_models()))
+def test_generated_kernel_is_what_the_template_renders(model):
+    """One block loop: each model's kernel.py is the template rendered for it (python -m sims.core.block_loop)."""
+    assert kernel_path(model).read_text() == render(model, generated_models()[model])
