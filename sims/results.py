@@ -36,7 +36,8 @@ def manifest_from_text(data: bytes, path: Path) -> dict:
                              f"got {value!r:.60}")
     if manifest["samples"] > 10**15 or manifest["chunk_size"] > 10**9:
         raise InputError(f"{path}: samples/chunk_size: implausible ({manifest['samples']}, {manifest['chunk_size']})")
-    n_chunks = -(-manifest["samples"] // manifest["chunk_size"])
+    # A rare-event run (sims.campaign.rare) writes batches of its own sizes until its estimate converges.
+    n_chunks = len(manifest["chunks"]) if "rare" in manifest else -(-manifest["samples"] // manifest["chunk_size"])
     for k, entry in manifest["chunks"].items():
         where = f"{path}: chunks.{k}"
         if not (k.isdigit() and int(k) < n_chunks):
@@ -71,11 +72,13 @@ def verify(folder: str | Path, unlisted: list | None = None) -> tuple[dict, list
     identity, samples, size = manifest["campaign_hash"], manifest["samples"], manifest["chunk_size"]
     repair = f"rerun `sims run` with this folder as --out to repair it"
     paths = []
+    offset = 0  # a rare-event run's batches hold consecutive variant ids of their own sizes
     for k, entry in sorted(manifest["chunks"].items(), key=lambda kv: int(kv[0])):
         f = folder / entry["file"]
         if not f.exists():
             raise InputError(f"{f}: listed in the manifest but missing; {repair}")
-        start, stop = chunk_range(int(k), size, samples)
+        start, stop = (offset, offset + entry["rows"]) if "rare" in manifest else chunk_range(int(k), size, samples)
+        offset += entry["rows"]
         check = inspect_chunk(f, identity, int(k), start, stop, listed=entry)
         if check.state != "ok":
             raise InputError(f"{f}: {'damaged' if check.state == 'damaged' else 'foreign'} ({check.reason}); {repair}")
@@ -95,6 +98,8 @@ def verify(folder: str | Path, unlisted: list | None = None) -> tuple[dict, list
                          "move it out")
     if not paths:
         raise InputError(f"{folder}: no finished chunks yet")
+    if "rare" in manifest:
+        return manifest, paths, "result" in manifest["rare"]
     return manifest, paths, len(paths) == -(-samples // size)
 
 

@@ -110,13 +110,12 @@ def generate(seed: int, out_dir: str | Path, effect: str | None = "random", poin
     out_dir.mkdir(parents=True, exist_ok=True)
     case = draw_case(seed, effect)
     prof = points_profile(points or test_points())
-    res = simulate(model, prof, overrides=case["overrides"], record=(0,), dt_s=dt_s)
+    # Sampled at the rig's 2 kHz by the kernel's dense output, whatever the step: interpolating a coarser
+    # trace afterwards would also interpolate the command across its jumps (a half step at one sample).
+    res = simulate(model, prof, overrides=case["overrides"], record=(0,), dt_s=dt_s, sample_rate_hz=SAMPLE_RATE_HZ)
     if res.status[0] != 0:
         raise RuntimeError(f"case {seed}: the truth simulation failed numerically")
     tr = res.traces[0]
-    t = np.arange(int(round(prof.duration_s * SAMPLE_RATE_HZ)) + 1) / SAMPLE_RATE_HZ
-    if len(tr) != len(t) or not np.allclose(tr["time_s"].to_numpy(), t):  # a step coarser than 0.5 ms: interpolate to 2 kHz
-        tr = pd.DataFrame({c: np.interp(t, tr["time_s"].to_numpy(), tr[c].to_numpy()) for c in tr.columns})
     frame = measure(tr, np.random.default_rng(seed + 1_000_003))
     frame.to_csv(out_dir / "test.csv", index=False, float_format="%.9g")
     (out_dir / "truth.json").write_text(json.dumps(case, indent=1))
