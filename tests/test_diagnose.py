@@ -15,7 +15,7 @@ from sims.diagnose.cli import main as diagnose_main
 from sims.diagnose.core import diagnose
 from sims.diagnose.synth import EFFECT_RANGES
 
-DT = 1e-3  # generator and diagnosis at the same step (see the README section)
+DT = None  # generator and diagnosis both under the kernel's error control (default tolerance)
 EFFECTS = sorted(EFFECT_RANGES)
 N_EFFECT_CASES = int(os.environ.get("DIAGNOSE_CASES", "33"))  # 3 per effect
 CLEAN_SEEDS = (9001, 9002, 9003)
@@ -25,7 +25,7 @@ def _generate(tmp: Path, seed: int, effect: str) -> Path:
     """Run the generator in a separate process; the diagnosis only ever sees DIR/test.csv."""
     out = tmp / f"case{seed}"
     subprocess.run([sys.executable, "-m", "sims.diagnose.synth", "--seed", str(seed), "--effect", effect,
-                    "--out", str(out), "--dt", str(DT)], check=True, capture_output=True)
+                    "--out", str(out)], check=True, capture_output=True)
     return out
 
 
@@ -82,7 +82,7 @@ def test_clean_cases_are_none(tmp_path, seed):
 def test_cli_json_out_and_override(tmp_path, capsys):
     case = _generate(tmp_path, 777, "sensor_lag")
     out = tmp_path / "report"
-    rc = diagnose_main(["--model", "st_lp", "--data", str(case / "test.csv"), "--out", str(out), "--json", "--dt", str(DT)])
+    rc = diagnose_main(["--model", "st_lp", "--data", str(case / "test.csv"), "--out", str(out), "--json"])
     assert rc == 0
     obj = json.loads(capsys.readouterr().out)
     assert {"cause", "ranking", "baseline", "extended", "gain_pct"} <= set(obj)
@@ -99,7 +99,7 @@ def test_cli_json_out_and_override(tmp_path, capsys):
         table.check_value(name, value, "override")
     assert "lvdt_time_constant_s" in over["parameters"]
     # the text report names the verdict
-    rc = diagnose_main(["--data", str(case / "test.csv"), "--dt", str(DT)])
+    rc = diagnose_main(["--data", str(case / "test.csv")])
     assert rc == 0 and "verdict: sensor_lag" in capsys.readouterr().out
 
 
@@ -107,7 +107,7 @@ def test_two_files_last_held_out(tmp_path):
     a = _generate(tmp_path / "a", 801, "steam_force")
     b = tmp_path / "b"
     subprocess.run([sys.executable, "-m", "sims.diagnose.synth", "--seed", "801", "--effect", "steam_force",
-                    "--out", str(b), "--dt", str(DT)], check=True, capture_output=True)
+                    "--out", str(b)], check=True, capture_output=True)
     r = diagnose([str(a / "test.csv"), str(b / "test.csv")], dt_s=DT, keep_traces=False)
     assert r["split"][1]["fit_s"] is None and r["split"][0]["heldout_s"] is None
     assert r["cause"] == "steam_force"

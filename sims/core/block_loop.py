@@ -262,6 +262,7 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
             o_ = outputs(blk, o, W, 0.0, c0, u0, d0, s0)
             for k in range(N_OUTPUTS):
                 traces[r, k, 0] = o_[k]
+            traces[r, COMMAND_OUTPUT, 0] = channel_at(cmd_t, cmd_v, 0.0, 1)
 
     n_active = n_lanes
     while n_active > 0:
@@ -348,6 +349,7 @@ def _record(blk, o, traces, r, rec_next, lane, record_dt, n_samples, t0, t1, cmd
                      channel_at(dmp_t, dmp_v, ts, 1), y)
         for k in range(N_OUTPUTS):
             traces[r, k, i] = o_[k]
+        traces[r, COMMAND_OUTPUT, i] = channel_at(cmd_t, cmd_v, ts, 1)  # logged as sent, before the delay
         i += 1
     rec_next[lane] = i
 
@@ -465,7 +467,7 @@ def render(model: str, n_states: int, method: str = KERNEL_METHOD) -> str:
     }
     for key, value in parts.items():
         src = src.replace(f"<<{key}>>", value)
-    src = src.replace("from .hooks import (\n", "from .hooks import (\n    STROKE_ROW,\n", 1)
+    src = src.replace("from .hooks import (\n", "from .hooks import (\n    COMMAND_OUTPUT, STROKE_ROW,\n", 1)
     return src
 
 

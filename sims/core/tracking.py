@@ -148,6 +148,7 @@ def solve_reference(spec, params_column: np.ndarray, profile: Profile, t_eval: n
                                profile.supply_factor, profile.dump_times, profile.dump_open)
     # Each requested time belongs to the segment [a, b) that contains it (the last one includes its end).
     segment = np.clip(np.searchsorted(edges, t_eval, side="right") - 1, 0, edges.size - 2)
+    command_col = list(spec.output_names).index("command_ma") if "command_ma" in spec.output_names else None
     y = y0
     nfev = 0
     ok = True
@@ -165,5 +166,7 @@ def solve_reference(spec, params_column: np.ndarray, profile: Profile, t_eval: n
             k.outputs_vector(blk, t, channel_value(ct, cv, t - delay), channel_value(st, sv, t), channel_value(dt_, dv, t),
                              sol.y[:, j], tmp)
             out[row] = tmp
+            if command_col is not None:
+                out[row, command_col] = channel_value(ct, cv, t)  # logged as sent, before the delay (as the kernel)
         y = sol.y[:, -1]
     return out, {"nfev": nfev, "success": ok}

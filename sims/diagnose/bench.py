@@ -22,10 +22,10 @@ def bench(log=print, seconds: float = 20.0, effect: str = "steam_force", seed: i
         t0 = time.perf_counter()
         r = diagnose([path], dt_s=dt_s, keep_traces=False)
         wall = time.perf_counter() - t0
-    out = {"test_seconds": seconds, "samples": int(seconds * 2000) + 1, "dt_s": r["timing"]["dt_s"],
+    out = {"test_seconds": seconds, "samples": int(seconds * 2000) + 1, "solver": r["timing"]["solver"],
            "diagnosis_seconds": wall, "variant_simulations": r["timing"]["variant_simulations"],
            "cause": r["cause"], "hidden": effect, "gain_pct": r["gain_pct"], "target_seconds": 60.0}
-    log(f"diagnose bench: {seconds:g} s test at 2 kHz, dt {out['dt_s'] * 1e3:g} ms: {wall:.1f} s "
+    log(f"diagnose bench: {seconds:g} s test at 2 kHz, {out['solver']}: {wall:.1f} s "
         f"({out['variant_simulations']} variant simulations), verdict {r['cause']} (hidden {effect}), gain {r['gain_pct']:.1f} %")
     return out
 

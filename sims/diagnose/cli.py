@@ -17,7 +17,7 @@ def add_parser(subparsers) -> None:
                         "--data file is split in time (fit on its first move, hold out the second)")
     p.add_argument("--out", default=None, metavar="DIR", help="write report.html, diagnosis.png, diagnosis.json, override.yaml")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the text report")
-    p.add_argument("--dt", type=float, default=None, help="integration step [s] (default: the model's)")
+    p.add_argument("--dt", type=float, default=None, help="a fixed integration step [s] (default: error control)")
     p.set_defaults(func=cmd_diagnose)
 
 

@@ -109,7 +109,7 @@ def diagnose(paths: list[str], model: str = "st_lp", dt_s: float | None = None, 
     stroke = base[names.index(spec.stroke_parameter)]
     if not any(t.fit_mask.any() for t in tests) or not any(t.heldout_mask.any() for t in tests):
         raise InputError("--data: need samples both to fit and to hold out")
-    ev = Evaluator(model, tests, base, float(dt_s or spec.default_dt_s))
+    ev = Evaluator(model, tests, base, dt_s)  # dt_s None: the kernel's error control
     ties_all = setup.get("ties", {})
 
     # 1. baseline calibration
@@ -246,7 +246,8 @@ def diagnose(paths: list[str], model: str = "st_lp", dt_s: float | None = None, 
                      "heldout": ext_h["channels"]},
         "gain_pct": gain,
         "override": overrides,
-        "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": ev.n_sim, "dt_s": ev.dt_s},
+        "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": ev.n_sim, "dt_s": ev.dt_s,
+                   "solver": ev.solver.describe()},
     }
     if keep_traces:
         Pt = np.column_stack([P[:, 0], ev.params(cand_knobs[cause], fits[cause].x[None, :], ties_all.get(cause, {}))[:, 0]]

@@ -18,6 +18,7 @@ from scipy.optimize import least_squares
 
 from ..models import get_model
 from ..profiles import Profile
+from ..core.solver import Solver
 from ..simulate import metric_settings, run_kernel
 from .data import CHANNELS, Test
 
@@ -42,12 +43,14 @@ def _block(n: int) -> int:
 class Evaluator:
     """Simulates batches of parameter sets on the tests and returns normalised residuals."""
 
-    def __init__(self, model: str, tests: list[Test], base: np.ndarray, dt_s: float):
+    def __init__(self, model: str, tests: list[Test], base: np.ndarray, dt_s: float | None = None):
+        """``dt_s``: a fixed step; None (the default) integrates under the kernel's error control."""
         self.spec = get_model(model)
         self.model = model
         self.tests = tests
         self.base = base
         self.dt_s = dt_s
+        self.solver = Solver() if dt_s is None else Solver(fixed_dt_s=dt_s)
         self.out_index = {n: i for i, n in enumerate(self.spec.output_names)}
         self.n_sim = 0  # variant-simulations run (for the report)
 
@@ -74,21 +77,21 @@ class Evaluator:
                 continue
             end = float(test.time_s[np.flatnonzero(mask)[-1]])
             prof = test.profile
+            # traces on the data's own sample grid from the kernel's dense output (any step)
+            sample_dt = float(np.median(np.diff(test.time_s))) if test.time_s.size > 1 else 1e-3
             if end < prof.duration_s - 1e-12:
-                prof = Profile(**{**prof.__dict__, "duration_s": end + 2 * self.dt_s})
+                prof = Profile(**{**prof.__dict__, "duration_s": end + 2 * sample_dt})
             n = P.shape[1]
-            _m, status, _cols, tr, _st = run_kernel(self.model, np.ascontiguousarray(P), prof, self.dt_s,
-                                               metric_settings(prof, model=self.model), tuple(range(n)), self.dt_s, _block(n))
+            _m, status, _cols, tr, _st = run_kernel(self.model, np.ascontiguousarray(P), prof, self.solver,
+                                                    metric_settings(prof, model=self.model), tuple(range(n)), sample_dt, _block(n))
             self.n_sim += n
-            t_sim = np.arange(tr.shape[2]) * self.dt_s
+            t_sim = np.arange(tr.shape[2]) * sample_dt
             n_need = int(np.flatnonzero(mask)[-1]) + 1
             t = test.time_s[:n_need]
-            every = test.time_s[1] / self.dt_s if test.time_s.size > 1 else 0.0
-            on_grid = (abs(every - round(every)) < 1e-9 and round(every) >= 1 and
-                       np.allclose(t, np.arange(n_need) * round(every) * self.dt_s, rtol=0, atol=1e-9))
-            if on_grid and (n_need - 1) * round(every) < tr.shape[2]:
-                sampled = tr[:, :, : (n_need - 1) * int(round(every)) + 1: int(round(every))]
-            else:  # data off the integration grid: linear interpolation of the outputs that are measured
+            on_grid = n_need <= tr.shape[2] and np.allclose(t, t_sim[:n_need], rtol=0, atol=1e-9)
+            if on_grid:
+                sampled = tr[:, :, :n_need]
+            else:  # data off a regular grid: linear interpolation of the outputs that are measured
                 tt = np.minimum(t, t_sim[-1])
                 k = np.clip(np.searchsorted(t_sim, tt, side="right") - 1, 0, t_sim.size - 2)
                 w = (tt - t_sim[k]) / (t_sim[k + 1] - t_sim[k])

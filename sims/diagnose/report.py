@@ -57,7 +57,7 @@ def text(result: dict) -> str:
             f"{n} = {_fmt(result['ranking'][0]['params'][n])} +- {_fmt(result['ranking'][0]['params_sd'].get(n, float('nan')))}"
             for n in result["ranking"][0]["params"]))
     lines.append(f"   held-out position RMSE {b['heldout_rmse'] * 1e6:.3g} um -> {e['heldout_rmse'] * 1e6:.3g} um: gain {result['gain_pct']:.1f} %")
-    lines.append(f"   ({result['timing']['seconds']:.1f} s, {result['timing']['variant_simulations']} variant simulations at dt {result['timing']['dt_s'] * 1e3:g} ms)")
+    lines.append(f"   ({result['timing']['seconds']:.1f} s, {result['timing']['variant_simulations']} variant simulations, {result['timing']['solver']})")
     return "\n".join(lines)
 
 

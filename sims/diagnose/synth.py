@@ -3,7 +3,7 @@
 ``python -m sims.diagnose.synth --seed S --out DIR`` draws one case from the
 seed (which effect, its magnitude within the detectable range below, the
 calibrated baseline parameters perturbed by a few percent), simulates it at
-the model's own step (0.5 ms), adds measurement noise and quantisation of a
+the kernel's error control, sampled at 2 kHz, adds measurement noise and quantisation of a
 2 kHz rig and writes ``DIR/test.csv`` (measured-data format). What was drawn
 goes to ``DIR/truth.json``, which the diagnosis never reads: the tests run the
 generator in a separate process and open the truth only to grade the verdict.
@@ -25,7 +25,7 @@ from ..simulate import simulate
 from .model_setup import BASELINE, CANDIDATES
 
 SAMPLE_RATE_HZ = 2000.0
-TRUTH_DT_S = 5e-4  # the model's own step; tests pass dt_s=1e-3 to both the generator and the diagnosis
+TRUTH_DT_S = None  # the kernel's error control (a fixed step only with --dt)
 
 # column: (noise standard deviation, quantisation step), SI units.
 SENSORS = {
@@ -104,7 +104,7 @@ def measure(trace: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame:
 
 
 def generate(seed: int, out_dir: str | Path, effect: str | None = "random", points=None, model: str = "st_lp",
-             dt_s: float = TRUTH_DT_S) -> dict:
+             dt_s: float | None = TRUTH_DT_S) -> dict:
     """Write DIR/test.csv (and DIR/truth.json); returns the truth."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -128,7 +128,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--effect", default="random", help="an effect name, 'none' for a clean case, or 'random'")
     ap.add_argument("--duration", type=float, default=None, help="repeat the test pattern up to this many seconds")
-    ap.add_argument("--dt", type=float, default=TRUTH_DT_S, help="integration step of the truth [s]")
+    ap.add_argument("--dt", type=float, default=TRUTH_DT_S, help="a fixed integration step of the truth [s] (default: error control)")
     a = ap.parse_args(argv)
     pts = test_points()
     if a.duration:

@@ -3,11 +3,12 @@ and block solve, its monitor signals and event times. Physics: ``rhs.py``."""
 from ...components._jit import jit
 from ...components.fault import fault_events as fault_event_times
 from ...core.ros2 import arrowhead_solve
-from .rhs import IX, N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, derive, initial_state, measured_position, numerically_sound, outputs, rhs
+from .rhs import OUTPUT_NAMES, IX, N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, derive, initial_state, measured_position, numerically_sound, outputs, rhs
 
 # Typical magnitude of each state: the scale of atol and of the reference's atol.
 STATE_SCALE = (1e2, 1e5, 1e5, 1e-2, 1e-2, 1e3)
 STROKE_ROW = IX.stroke_m
+COMMAND_OUTPUT = OUTPUT_NAMES.index("command_ma")  # the logged (sent) command: before the transport delay
 FAULT_SEVERITIES = (IX.fault_contamination_friction_severity, IX.fault_leakage_severity, IX.fault_decalibration_severity)
 FAULT_ONSETS = (IX.fault_contamination_friction_onset_s, IX.fault_leakage_onset_s, IX.fault_decalibration_onset_s)
 FAULT_RAMPS = (IX.fault_contamination_friction_ramp_s, IX.fault_leakage_ramp_s, IX.fault_decalibration_ramp_s)

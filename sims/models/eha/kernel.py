@@ -13,7 +13,7 @@ from ...core import metrics as M
 from ...core import solver as S
 from ...core.stepping import EVENT_EPS_S, LAND_MARGIN, channel_at, in_holds, next_after, step_factor
 from .hooks import (
-    STROKE_ROW,
+    COMMAND_OUTPUT, STROKE_ROW,
     N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, STATE_SCALE, command_delay, derive, fault_events, initial_state,
     monitor, numerically_sound, outputs, project, rhs, w_factor, w_solve,
 )
@@ -255,6 +255,7 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
             o_ = outputs(blk, o, W, 0.0, c0, u0, d0, s0)
             for k in range(N_OUTPUTS):
                 traces[r, k, 0] = o_[k]
+            traces[r, COMMAND_OUTPUT, 0] = channel_at(cmd_t, cmd_v, 0.0, 1)
 
     n_active = n_lanes
     while n_active > 0:
@@ -341,6 +342,7 @@ def _record(blk, o, traces, r, rec_next, lane, record_dt, n_samples, t0, t1, cmd
                      channel_at(dmp_t, dmp_v, ts, 1), y)
         for k in range(N_OUTPUTS):
             traces[r, k, i] = o_[k]
+        traces[r, COMMAND_OUTPUT, i] = channel_at(cmd_t, cmd_v, ts, 1)  # logged as sent, before the delay
         i += 1
     rec_next[lane] = i
 

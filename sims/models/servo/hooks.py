@@ -4,13 +4,14 @@ from ...components._jit import jit
 from ...components.fault import fault_events as fault_event_times
 from .jacobian import block_factor, block_solve
 from .rhs import (
-    D_NOMINAL_SUPPLY, IX, N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, derive, initial_state, numerically_sound, outputs,
+    OUTPUT_NAMES, D_NOMINAL_SUPPLY, IX, N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, derive, initial_state, numerically_sound, outputs,
     rhs, supply_pressure,
 )
 
 # Typical magnitude of each state: the scale of atol and of the reference's atol.
 STATE_SCALE = (1e-2, 1e-3, 1e-2, 1e6, 1e-7, 1e6, 1e6, 1e-2, 1e-2)
 STROKE_ROW = IX.stroke_m
+COMMAND_OUTPUT = OUTPUT_NAMES.index("command_ma")  # the logged (sent) command: before the transport delay
 FAULT_SEVERITIES = (IX.fault_contamination_friction_severity, IX.fault_spool_sticking_severity, IX.fault_spring_loss_severity,
                     IX.fault_leakage_severity, IX.fault_decalibration_severity)
 FAULT_ONSETS = (IX.fault_contamination_friction_onset_s, IX.fault_spool_sticking_onset_s, IX.fault_spring_loss_onset_s,

@@ -5,13 +5,14 @@ from ...components.fault import fault_events as fault_event_times
 from ...components.fault import fault_level
 from ...core.ros2 import arrowhead_solve
 from .rhs import (
-    D_INV_RAMP, IX, N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, derive, initial_state, nominal_secondary_pressure,
+    OUTPUT_NAMES, D_INV_RAMP, IX, N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, derive, initial_state, nominal_secondary_pressure,
     numerically_sound, outputs, rhs,
 )
 
 # Typical magnitude of each state [Pa, m, m/s, Pa, Pa, m, m/s, m]: the scale of atol and of the reference's atol.
 STATE_SCALE = (1e5, 1e-2, 1e-1, 1e5, 1e5, 1e-2, 1e-1, 1e-2)
 STROKE_ROW = IX.stroke_m
+COMMAND_OUTPUT = OUTPUT_NAMES.index("command_ma")  # the logged (sent) command: before the transport delay
 FAULT_SEVERITIES = (IX.fault_contamination_friction_severity, IX.fault_spool_sticking_severity, IX.fault_spring_loss_severity,
                     IX.fault_leakage_severity, IX.fault_decalibration_severity)
 FAULT_ONSETS = (IX.fault_contamination_friction_onset_s, IX.fault_spool_sticking_onset_s, IX.fault_spring_loss_onset_s,
