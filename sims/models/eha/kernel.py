@@ -40,7 +40,8 @@ ROW_CLIPPED = ROW_T + 4  # 1 if the attempted step was shortened to land on the 
 ROW_ERR = ROW_T + 5     # normalised error estimate of the last attempt
 ROW_REF0 = ROW_T + 6    # reference position just after t0 (metrics)
 ROW_DONE = ROW_T + 7    # 1 when the lane reached t_end or failed
-ROW_STATS = ROW_T + 8   # accepted, rejected, largest accepted error norm, idle lane-attempts
+ROW_FORCED = ROW_T + 8  # 1: rejected with its block (shared step) although its own estimate passed
+ROW_STATS = ROW_T + 9   # accepted, rejected, largest accepted error norm, idle lane-attempts
 N_STATS = 4
 N_ROWS = ROW_STATS + N_STATS
 W = 16  # lanes per chunk: a compile-time row stride lets LLVM vectorise the attempt loop
@@ -166,12 +167,17 @@ def _plan(blk, o, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events):
         _linear(blk, ROW_CH + 4, o, dmp_t, dmp_v, t, ev, 0.0)
         _linear(blk, ROW_CH + 6, o, cmd_t, cmd_v, t, ev, 0.0)
     t1 = t + h
-    clipped = 0.0
     if t + LAND_MARGIN * h >= ev:
         t1 = ev
-        clipped = 1.0
+    _set_end(blk, o, t1)
+
+
+@jit
+def _set_end(blk, o, t1):
+    """End the lane's next attempt at t1 (clipped if that is its event) and read its stage inputs there."""
+    t = blk[ROW_T * W + o]
     blk[ROW_T1 * W + o] = t1
-    blk[ROW_CLIPPED * W + o] = clipped
+    blk[ROW_CLIPPED * W + o] = 1.0 if t1 >= blk[ROW_EVENT * W + o] else 0.0
     blk[(ROW_IN + 0) * W + o] = _channel(blk, ROW_CH + 0, o, t)
     blk[(ROW_IN + 1) * W + o] = _channel(blk, ROW_CH + 2, o, t)
     blk[(ROW_IN + 2) * W + o] = _channel(blk, ROW_CH + 4, o, t)
@@ -219,6 +225,7 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
     h_min = solver[S.V_H_MIN]
     h_max = solver[S.V_H_MAX]
     max_attempts = solver[S.V_MAX_ATTEMPTS]
+    shared = solver[S.V_SHARED_STEP] > 0.0
     n_samples = traces.shape[2]
     for k in range(N_PARAMS):
         for lane in range(n_lanes):
@@ -246,6 +253,7 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
         blk[ROW_H * W + o] = min(solver[S.V_H_INIT], h_max)
         blk[ROW_EVENT * W + o] = -1.0
         blk[ROW_DONE * W + o] = 0.0
+        blk[ROW_FORCED * W + o] = 0.0
         for k in range(N_STATS):
             blk[(ROW_STATS + k) * W + o] = 0.0
         blk[ROW_REF0 * W + o] = _frac(channel_at(cmd_t, cmd_v, 0.0, 1)) * blk[STROKE_ROW * W + o]
@@ -257,10 +265,14 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
                 traces[r, k, 0] = o_[k]
             traces[r, COMMAND_OUTPUT, 0] = channel_at(cmd_t, cmd_v, 0.0, 1)
 
+    if shared:
+        _block_step(blk, n_lanes)
     n_active = n_lanes
     while n_active > 0:
         for c in range(n_chunks):
             _attempt_chunk(blk, c * CHUNK, rtol, atol, fixed)
+        if shared:
+            _block_decision(blk, n_lanes, fixed)
         n_active = 0
         for lane in range(n_lanes):
             o = _off(lane)
@@ -270,7 +282,8 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
             t0 = blk[ROW_T * W + o]
             t1 = blk[ROW_T1 * W + o]
             err = blk[ROW_ERR * W + o]
-            accepted = fixed > 0.0 or err <= 1.0
+            accepted = (fixed > 0.0 or err <= 1.0) and blk[ROW_FORCED * W + o] == 0.0
+            blk[ROW_FORCED * W + o] = 0.0
             acc = ROW_ACC * W + o
             if accepted:
                 blk[ROW_STATS * W + o] += 1.0
@@ -319,6 +332,8 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
             if accepted:  # reference just after t1 (a command jump at an event is on the new coefficients)
                 blk[ROW_REF0 * W + o] = _frac(_channel(blk, ROW_CH + 6, o, t1)) * blk[STROKE_ROW * W + o]
             n_active += 1
+        if shared and n_active > 0:
+            _block_step(blk, n_lanes)
 
     for lane in range(block):
         o = _off(lane)
@@ -327,6 +342,41 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
         M.finalize(blk, acc, W, settings, t_end, metrics_out, lo + lane)
         for k in range(N_STATS):
             stats_out[k, lo + lane] = blk[(ROW_STATS + k) * W + o]
+
+
+@jit
+def _block_decision(blk, n_lanes, fixed):
+    """Shared step: if any active lane rejects, every lane rejects (the accepted ones are put back)."""
+    reject = False
+    for lane in range(n_lanes):
+        o = _off(lane)
+        if blk[ROW_DONE * W + o] == 0.0 and not (fixed > 0.0 or blk[ROW_ERR * W + o] <= 1.0):
+            reject = True
+    if reject:
+        for lane in range(n_lanes):
+            o = _off(lane)
+            if blk[ROW_DONE * W + o] == 0.0 and blk[ROW_ERR * W + o] <= 1.0:
+                for k in range(N_STATES):
+                    blk[(ROW_STATE + k) * W + o] = blk[(ROW_PREV + k) * W + o]
+                blk[ROW_FORCED * W + o] = 1.0
+
+
+@jit
+def _block_step(blk, n_lanes):
+    """Shared step: every active lane takes the block's smallest step end (its steps then land on every
+    lane's events)."""
+    t1 = math.inf
+    h = math.inf
+    for lane in range(n_lanes):
+        o = _off(lane)
+        if blk[ROW_DONE * W + o] == 0.0:
+            t1 = min(t1, blk[ROW_T1 * W + o])
+            h = min(h, blk[ROW_H * W + o])
+    for lane in range(n_lanes):
+        o = _off(lane)
+        if blk[ROW_DONE * W + o] == 0.0:
+            blk[ROW_H * W + o] = h
+            _set_end(blk, o, t1)
 
 
 @jit
