@@ -48,8 +48,8 @@ class Solver:
 
     def describe(self) -> str:
         if self.adaptive:
-            return f"ROS2 error control rtol {self.rtol:g}, atol {self.atol:g} x state scale"
-        return f"ROS2 fixed step {self.fixed_dt_s:g} s"
+            return f"error control rtol {self.rtol:g}, atol {self.atol:g} x state scale"
+        return f"fixed step {self.fixed_dt_s:g} s"
 
     def vector(self) -> np.ndarray:
         v = np.zeros(8)
