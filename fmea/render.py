@@ -176,21 +176,26 @@ def to_markdown(r) -> str:
 
 
 def write_report(r, out: Path, formats: tuple = FORMATS) -> list[Path]:
-    """Write the chosen formats and the PNG figures into ``out``; returns the files written."""
+    """Write the chosen formats and the PNG figures into ``out``; returns the files written.
+
+    Every file is written atomically (temporary file, then rename) and report.html last, so an error
+    part-way (a full disk) never leaves a half file or a report page whose figures are missing.
+    """
+    from sims.traces import atomic_write_bytes
     out.mkdir(parents=True, exist_ok=True)
     written = []
     figdir = out / "figures"
     figdir.mkdir(exist_ok=True)
     for name, png in r.figures.items():
-        (figdir / name).write_bytes(png)
+        atomic_write_bytes(figdir / name, png)
         written.append(figdir / name)
     if "csv" in formats:
-        r.worksheet[WORKSHEET_COLUMNS].to_csv(out / "worksheet.csv", index=False)
+        atomic_write_bytes(out / "worksheet.csv", r.worksheet[WORKSHEET_COLUMNS].to_csv(index=False).encode())
         written.append(out / "worksheet.csv")
     if "md" in formats:
-        (out / "report.md").write_text(to_markdown(r))
+        atomic_write_bytes(out / "report.md", to_markdown(r).encode())
         written.append(out / "report.md")
     if "html" in formats:
-        (out / "report.html").write_text(to_html(r))
+        atomic_write_bytes(out / "report.html", to_html(r).encode())
         written.append(out / "report.html")
     return written
