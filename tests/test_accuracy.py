@@ -207,3 +207,14 @@ def test_results_carry_solver_statistics():
 def test_generated_kernel_is_what_the_template_renders(model):
     """One block loop: each model's kernel.py is the template rendered for it (python -m sims.core.block_loop)."""
     assert kernel_path(model).read_text() == render(model, generated_models()[model])
+
+
+def test_limit_cycle_reversals_do_not_depend_on_the_step():
+    """Hunting counts (velocity reversals at holds) are the physics': the same at the default tolerance,
+    at a 10x tighter one and at fixed steps of 0.5 and 0.1 ms (a contaminated actuator that hunts)."""
+    counts = []
+    for kw in ({}, {"rtol": 5e-7, "atol": 5e-7}, {"dt_s": 5e-4}, {"dt_s": 1e-4}):
+        r = simulate("st_lp", "consecutive_ramps", overrides={"fault_contamination_friction_severity": 0.7}, **kw)
+        counts.append(r.metrics.limit_cycle_reversals[0])
+    assert counts[0] > 3  # the case hunts (the shipped criterion's threshold)
+    assert len(set(counts)) == 1, counts
