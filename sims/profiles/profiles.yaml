@@ -7,8 +7,9 @@
 #   sine: {amplitude, frequency_hz, cycles}   sine about the current command
 #   supply: {to, seconds}       primary oil supply factor (1 nominal, 0 dumped) ramps to `to`
 #   trip: {seconds}             command to 4 mA; dump valve opens and supply collapses over `seconds` (marks the trip)
-# A profile may set `max_dt_s`: the largest integrator step that meets 0.1 % of stroke on it; a run
-# without an explicit dt uses the smaller of it and the model's default step.
+# A profile may set `max_dt_s`: the largest fixed step that met 0.1 % of stroke on it with the first
+# wave's fixed-step ROS2. It is used only by models without error control (their default step is then
+# the smaller of it and the model's); the error-controlled kernels choose their own steps.
 step:
   description: command step from start to end fraction; rise, settling, overshoot, steady-state error
   settings: {start: 0.2, end: 0.6, settle_s: 1.0, after_s: 3.0}
