@@ -52,17 +52,6 @@ class Profile:
         t = np.unique(np.concatenate([self.command_times, self.supply_times, self.dump_times]))
         return t[(t > 0) & (t < self.duration_s)]
 
-    def sample(self, dt: float, n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Channels and hold mask on the grid t_n = n dt, n = 0 ... n_steps."""
-        t = np.arange(n_steps + 1) * dt
-        cmd = channel_values(self.command_times, self.command_ma, t)
-        sup = channel_values(self.supply_times, self.supply_factor, t)
-        dmp = channel_values(self.dump_times, self.dump_open, t)
-        hold = np.zeros(n_steps + 1)
-        for lo, hi in self.hold_intervals:
-            hold[(t >= lo) & (t <= hi)] = 1.0
-        return cmd, sup, dmp, hold
-
 
 @jit
 def channel_value(times, values, t):
@@ -85,22 +74,6 @@ def channel_value(times, values, t):
     if t1 <= t0:
         return values[hi]
     return values[lo] + (values[hi] - values[lo]) * (t - t0) / (t1 - t0)
-
-
-@jit
-def grid_value(grid, t, dt):
-    """A channel sampled on the grid t_n = n dt, at time t (linear between nodes; held at its ends).
-
-    The kernels read the (transport-delayed) command this way: command_at(t - delay).
-    """
-    x = t / dt
-    if x <= 0.0:
-        return grid[0]
-    i = int(x)
-    if i >= grid.size - 1:
-        return grid[grid.size - 1]
-    w = x - i
-    return grid[i] + (grid[i + 1] - grid[i]) * w
 
 
 @jit
