@@ -64,6 +64,7 @@ FAMILIES = {f.name: f for f in (
                 "(stuck poppet, burnt coil, blocked pilot)"),
     FaultFamily("ih_nozzle_fouling", "fouling of the I/H converter's nozzle and orifice by oil contamination: lower "
                 "gain, slower response (the commonest contamination failure of LP systems)"),
+    FaultFamily("air_entrainment", "air drawn into the oil (suction leak, low tank level, foaming of degraded oil)"),
 )}
 
 

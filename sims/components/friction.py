@@ -115,15 +115,19 @@ def elastoplastic_bristle_rate(
     ratio = phi * abs(bristle_m)                        # r = |z / z_ss|
     inv_plastic_span = 1.0 / (1.0 - elastic_fraction)
     q = min(max((ratio - elastic_fraction) * inv_plastic_span, 0.0), 1.0)
-    s_q = q * q * (3.0 - 2.0 * q)
-    ds_dr = 6.0 * q * (1.0 - q) * inv_plastic_span
+    # Quintic smoothstep S = q^3 (10 - 15 q + 6 q^2): C2 (a C1 cubic costs rejected steps of a third-order
+    # method at every stick-slip transition).
+    s_q = q * q * q * (10.0 + q * (-15.0 + 6.0 * q))
+    ds_dr = 30.0 * q * q * (1.0 - q) * (1.0 - q) * inv_plastic_span
     z_sign = 1.0 if bristle_m >= 0.0 else -1.0          # select
     loading_velocity = velocity_m_s * z_sign            # w > 0: loading; <= 0: unloading (elastic)
     eps = 1.0 / inv_loading_velocity_s_m
     w_clamped = min(max(loading_velocity, 0.0), eps)
-    inv_eps2 = inv_loading_velocity_s_m * inv_loading_velocity_s_m
-    ramp = w_clamped * w_clamped * (2.0 * eps - w_clamped) * inv_eps2 + max(loading_velocity - eps, 0.0)
-    dramp_dw = w_clamped * (4.0 * eps - 3.0 * w_clamped) * inv_eps2
+    # R(w) = eps P(w / eps), P(u) = u^3 (6 - 8 u + 3 u^2) below eps (P = P' = P'' = 0 at 0; P = 1, P' = 1,
+    # P'' = 0 at 1: C2), w above.
+    u_w = w_clamped * inv_loading_velocity_s_m
+    ramp = eps * u_w * u_w * u_w * (6.0 + u_w * (-8.0 + 3.0 * u_w)) + max(loading_velocity - eps, 0.0)
+    dramp_dw = u_w * u_w * (18.0 + u_w * (-32.0 + 15.0 * u_w))  # 1 above eps (u_w clamped at 1)
     rate = velocity_m_s - ramp * phi * s_q * bristle_m
     drate_dz = -ramp * phi * (s_q + ratio * ds_dr)
     # g'(v) / g(v) = -(Fs - Fc) 2 u / den^2 / vs / g
@@ -199,6 +203,36 @@ def contaminated_friction_levels(
     coulomb = coulomb_n * (1.0 + level * (coulomb_factor - 1.0))
     breakaway = max(breakaway_n * (1.0 + level * (breakaway_factor - 1.0)), coulomb)
     return coulomb, breakaway
+
+
+@jit
+def elastoplastic_friction(
+    velocity_m_s: float,
+    bristle_m: float,
+    coulomb_n: float,
+    breakaway_n: float,
+    inv_stribeck_velocity_s_m: float,
+    presliding_m: float,
+    damping_ratio: float,
+    elastic_fraction: float,
+    inv_loading_velocity_s_m: float,
+    viscous_n_s_m: float,
+    mass_kg: float,
+) -> tuple[float, float, float, float, float, float]:
+    """One sliding part's elasto-plastic friction from its physical rows: what a model's rhs calls.
+
+    Returns (F [N] opposing motion, dF/dz [N/m], dF/dv [N s/m], dz/dt [m/s], d(dz/dt)/dz [1/s],
+    d(dz/dt)/dv [1]): ``bristle_coefficients`` (sigma0 = Fs / x_ps, sigma1 = 2 zeta sqrt(sigma0 m)) at this
+    instant's Fs, then ``elastoplastic_bristle_rate`` and ``elastoplastic_friction_force``. A part with
+    Fs = 0 has sigma0 = 0 and only its viscous friction.
+    """
+    stiffness, damping = bristle_coefficients(breakaway_n, presliding_m, damping_ratio, mass_kg)
+    rate, drate_dz, drate_dv = elastoplastic_bristle_rate(
+        velocity_m_s, bristle_m, coulomb_n, breakaway_n, inv_stribeck_velocity_s_m, stiffness, elastic_fraction,
+        inv_loading_velocity_s_m)
+    force, dforce_dz, dforce_dv = elastoplastic_friction_force(
+        velocity_m_s, bristle_m, rate, drate_dz, drate_dv, stiffness, damping, viscous_n_s_m)
+    return force, dforce_dz, dforce_dv, rate, drate_dz, drate_dv
 
 
 CONTAMINATION_BREAKAWAY_FACTOR_DEFAULT = 10.0  # assumed (see contaminated_friction_levels)

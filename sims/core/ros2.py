@@ -36,3 +36,22 @@ def arrowhead_solve(inv_a1, inv_a2, a3, w13, w23, w31, w32, r1, r2, r3):
     """
     x3 = (r3 - w31 * r1 * inv_a1 - w32 * r2 * inv_a2) / (a3 - w31 * w13 * inv_a1 - w32 * w23 * inv_a2)
     return (r1 - w13 * x3) * inv_a1, (r2 - w23 * x3) * inv_a2, x3
+
+
+@jit
+def arrowhead3_solve(ia1, ia2, ia3, ah, w1h, w2h, w3h, wh1, wh2, wh3, r1, r2, r3, rh):
+    """Solve the arrowhead system [[a1,0,0,w1h],[0,a2,0,w2h],[0,0,a3,w3h],[wh1,wh2,wh3,ah]] x = r.
+
+    ``arrowhead_solve`` with a third spoke: the hub (last unknown) is a velocity, the spokes e.g. the two
+    chamber pressures and a bristle deflection or a lift; ia_i = 1 / a_i. Eliminating the spokes gives the
+    hub in closed form, x_h = (r_h - sum wh_i r_i / a_i) / (a_h - sum wh_i w_ih / a_i).
+    """
+    xh = (rh - wh1 * r1 * ia1 - wh2 * r2 * ia2 - wh3 * r3 * ia3) / (ah - wh1 * w1h * ia1 - wh2 * w2h * ia2 - wh3 * w3h * ia3)
+    return (r1 - w1h * xh) * ia1, (r2 - w2h * xh) * ia2, (r3 - w3h * xh) * ia3, xh
+
+
+@jit
+def block2_solve(a, b, c, d, r1, r2):
+    """Solve [[a, b], [c, d]] x = r in closed form (Cramer): a part's (velocity, bristle) block."""
+    inv_det = 1.0 / (a * d - b * c)
+    return (d * r1 - b * r2) * inv_det, (a * r2 - c * r1) * inv_det

@@ -28,7 +28,7 @@ from numba import njit, prange
 
 from ...components._jit import jit
 from ...core import metrics as core_metrics
-from ...core.ros2 import GAMMA
+from ...core.ros2 import GAMMA, arrowhead3_solve
 from . import rhs as R
 from .engine import piston_drop, sin_cos, wrap_cycle_deg
 from .metrics import (
@@ -42,7 +42,7 @@ from .rhs import (
     EA_CYC_MAX, EA_CYC_MIN, EA_CYCLE, EA_CYCLE_T0, EA_FAILED, EA_MEASURED_CYCLES, EA_N, EA_RIPPLE, EA_SUM_RPM, IX,
     N_ACT, N_ACT_ACC, N_ACT_STATES, N_ENGINE_ACC, N_OUTPUTS, N_PARAMS, N_STATES, NA_ROWS, NV_ROWS, OUT_VALVE0,
     N_VALVE_OUT, V_ACC, V_OMEGA, V_THETA, V_THETA_PREV, actuator_forces, actuator_initial_state, actuator_rhs,
-    actuator_sound, arrowhead4_solve, crank_offset_deg, cylinder_sin_cos, engine_rhs, engine_sound,
+    actuator_sound, crank_offset_deg, cylinder_sin_cos, engine_rhs, engine_sound,
     valve_command,
 )
 
@@ -416,12 +416,12 @@ def integrate_block(lo, params, operating, table_pa, settings, dt, n_steps, bloc
                 wh1 = -gh * cp[2]
                 wh2 = -gh * cp[3]
                 wh3 = -gh * cp[4]
-                k11, k12, k13, k14 = arrowhead4_solve(ia1, ia2, 1.0, ah, w1h, w2h, w3h, wh1, wh2, wh3,
+                k11, k12, k13, k14 = arrowhead3_solve(ia1, ia2, 1.0, ah, w1h, w2h, w3h, wh1, wh2, wh3,
                                                       f[1], f[2], f[3], f[4])
                 k10 = f[0] * w0
                 s2 = (s[0] + h * k10, s[1] + h * k11, s[2] + h * k12, s[3] + h * k13, s[4] + h * k14)
                 f2, _j2, _c2 = actuator_rhs(blk, ao, W8, t1, blk[ri + 3 * W8], blk[ri + 4 * W8], blk[ri + 5 * W8], s2)
-                k21, k22, k23, k24 = arrowhead4_solve(ia1, ia2, 1.0, ah, w1h, w2h, w3h, wh1, wh2, wh3,
+                k21, k22, k23, k24 = arrowhead3_solve(ia1, ia2, 1.0, ah, w1h, w2h, w3h, wh1, wh2, wh3,
                                                       f2[1] - 2.0 * k11, f2[2] - 2.0 * k12, f2[3] - 2.0 * k13,
                                                       f2[4] - 2.0 * k14)
                 k20 = (f2[0] - 2.0 * k10) * w0

@@ -414,18 +414,6 @@ def engine_sound(theta, omega):
 
 
 @jit
-def arrowhead4_solve(ia1, ia2, ia3, ah, w1h, w2h, w3h, wh1, wh2, wh3, r1, r2, r3, rh):
-    """Solve the arrowhead system [[a1,0,0,w1h],[0,a2,0,w2h],[0,0,a3,w3h],[wh1,wh2,wh3,ah]] x = r.
-
-    The hub (last unknown) is the valve velocity, the spokes p1, p2 and the
-    lift; ia_i = 1 / a_i. Eliminating the spokes gives the hub in closed form
-    (sims.core.ros2.arrowhead_solve with a third spoke).
-    """
-    xh = (rh - wh1 * r1 * ia1 - wh2 * r2 * ia2 - wh3 * r3 * ia3) / (ah - wh1 * w1h * ia1 - wh2 * w2h * ia2 - wh3 * w3h * ia3)
-    return (r1 - w1h * xh) * ia1, (r2 - w2h * xh) * ia2, (r3 - w3h * xh) * ia3, xh
-
-
-@jit
 def cycle_angle_of(c, theta_deg):
     return wrap_cycle_deg(theta_deg - FIRING_PHASE_DEG[c])
 

@@ -11,6 +11,8 @@ State (per variant), SI units, gauge pressures:
  5    rod_position     m      0 = valve closed, + = opening (upward)
  6    rod_velocity     m/s
  7    lvdt_filtered    m      position measurement lag state (sensor_lag)
+ 8    spool_bristle    m      spool friction's bristle deflection (elasto-plastic stick state)
+ 9    rod_bristle      m      rod/packing friction's bristle deflection
 ====  ===============  =====  ==========================================
 
 Every function reads its parameters from a block buffer ``blk`` laid out as
@@ -21,14 +23,14 @@ very same equations.
 
 from ...components._jit import jit
 from ...core.stepping import all_finite
-from ...components.chamber import cavitation_floor_rate, chamber_pressure_rate
+from ...components.chamber import cavitation_floor_rate, chamber_pressure_rate, effective_bulk_modulus
 from ...components.cylinder import chamber_volumes, end_stop_force, piston_areas, pressure_force
-from ...components.friction import friction_force
+from ...components.friction import contaminated_friction_levels, elastoplastic_friction
 from ...components.ih_converter import first_order_lag_rate, ih_static_pressure
 from ...components.lever import lever_reflected_mass, lever_reflected_weight
 from ...components.orifice import orifice_flow, orifice_flow_gain
-from ...components.shutters import steam_flow_fraction
-from ...components.spool_valve import four_way_valve_flows
+from ...components.shutters import full_opening_spacing, guide_steam_force, steam_flow_fraction
+from ...components.spool_valve import flow_force_gain, four_way_valve_flow_force, four_way_valve_flows
 from ...components.spring import spring_pack_force
 from ...faults import fault_rows, fill_inverse_ramps, inverse_ramp_names, level_at
 from ...parameters import model_table, row_index
@@ -37,14 +39,16 @@ TABLE = model_table(__package__)  # parameters.csv beside this file
 FAULT_FAMILIES = TABLE.fault_families
 IX = TABLE.index
 N_PARAMS = len(TABLE)
-STATE_NAMES = ("p_sec_pa", "spool_position_m", "spool_velocity_m_s", "p1_pa", "p2_pa", "position_m", "velocity_m_s", "lvdt_state_m")
+STATE_NAMES = ("p_sec_pa", "spool_position_m", "spool_velocity_m_s", "p1_pa", "p2_pa", "position_m", "velocity_m_s", "lvdt_state_m",
+               "spool_bristle_m", "rod_bristle_m")
 N_STATES = len(STATE_NAMES)
 
 # Derived quantities, computed once per variant (``derive``) after the parameters.
 DERIVED_NAMES = (
     "area_cap_m2", "area_rod_side_m2", "moving_mass_kg", "weight_n", "lever_ratio", "spool_preload_m", "edge_gain", "dump_gain",
 ) + inverse_ramp_names(FAULT_FAMILIES) + (
-    "inv_mass", "inv_spool_mass", "inv_ih_tau", "inv_lvdt_tau", "inv_stribeck_v", "inv_smoothing_v", "inv_spring_engagement", "inv_shutter_span",
+    "inv_mass", "inv_spool_mass", "inv_ih_tau", "inv_lvdt_tau", "inv_stribeck_v", "inv_loading_v", "inv_spring_engagement", "inv_shutter_span",
+    "shutter_spacing_full_m", "shutter_seat_area_m2", "inv_shutter_pickup", "flow_force_gain",
 )
 N_DERIVED = len(DERIVED_NAMES)
 DX = row_index("derived", DERIVED_NAMES)  # derived rows by name: DX.inv_mass, ...
@@ -83,36 +87,110 @@ def derive(blk, lane, stride):
     blk[base + DX.inv_ih_tau * stride] = 1.0 / p(IX.ih_time_constant_s)
     blk[base + DX.inv_lvdt_tau * stride] = 1.0 / max(p(IX.lvdt_time_constant_s), LVDT_TAU_FLOOR_S)
     blk[base + DX.inv_stribeck_v * stride] = 1.0 / p(IX.friction_stribeck_velocity_m_s)
-    blk[base + DX.inv_smoothing_v * stride] = 1.0 / p(IX.friction_smoothing_velocity_m_s)
+    blk[base + DX.inv_loading_v * stride] = 1.0 / p(IX.friction_loading_velocity_m_s)
     blk[base + DX.inv_spring_engagement * stride] = 1.0 / p(IX.spring_engagement_m)
     blk[base + DX.inv_shutter_span * stride] = 1.0 / p(IX.shutter_span_m)
+    # The spacing at which the last shutter is fully open at 100 % command (5 shutters: 7 mm, not 8 mm;
+    # docs/fluid_and_steam.md, issue 16: 97.8 % of the flow at 100 % before).
+    blk[base + DX.shutter_spacing_full_m * stride] = full_opening_spacing(
+        p(IX.stroke_m) * blk[base + DX.lever_ratio * stride], p(IX.shutter_count), p(IX.shutter_span_m), p(IX.shutter_spacing_m))
+    blk[base + DX.shutter_seat_area_m2 * stride] = 0.25 * 3.141592653589793 * p(IX.shutter_seat_diameter_m) ** 2
+    blk[base + DX.inv_shutter_pickup * stride] = 1.0 / p(IX.shutter_pickup_m)
+    blk[base + DX.flow_force_gain * stride] = p(IX.flow_force_switch) * flow_force_gain(
+        p(IX.orifice_discharge_coefficient), p(IX.flow_force_velocity_coefficient), p(IX.spool_port_width_m),
+        p(IX.flow_force_jet_angle_deg))
+
+
+@jit
+def steam_and_spring_load(blk, lane, stride, t, y):
+    """Load at the rod [N] of the fail-safe spring, the steam and the weight, and the steam-flow fraction [-].
+
+    Seed 000 eq. 3's F_load: the reflected weight plus the guide's spring pack and steam force through the
+    lever (lift = y b / a). Steam: the pressure unbalance of each shutter (guide_steam_force, zero without
+    steam) plus the diagnosis extension steam_force_closed_n that fades with the steam flow.
+    """
+    def p(i):
+        return blk[i * stride + lane]
+    def d(i):
+        return blk[(N_PARAMS + i) * stride + lane]
+    s_sl = level_at(blk, lane, stride, t, FR.spring_loss)
+    ratio = d(DX.lever_ratio)
+    lift = y * ratio
+    spacing = d(DX.shutter_spacing_full_m)
+    frac = steam_flow_fraction(lift, p(IX.shutter_count), spacing, d(DX.inv_shutter_span))
+    spring_guide = spring_pack_force(lift, p(IX.closing_spring_rate_n_m) * (1.0 - s_sl),
+                                     p(IX.closing_spring_preload_n) * (1.0 - s_sl), d(DX.inv_spring_engagement))
+    seat = d(DX.shutter_seat_area_m2)
+    steam_guide = guide_steam_force(
+        lift, p(IX.shutter_count), spacing, d(DX.inv_shutter_span), (seat, seat, seat, seat, seat),
+        p(IX.steam_chest_pressure_pa), p(IX.steam_closed_pressure_ratio), p(IX.steam_full_lift_loss_fraction),
+        d(DX.inv_shutter_pickup)) + p(IX.steam_force_closed_n) * (1.0 - frac)
+    return d(DX.weight_n) + (spring_guide + steam_guide) * ratio, frac
+
+
+@jit
+def spool_friction(blk, lane, stride, t, vs, zs):
+    """Spool friction (sims.components.friction.elastoplastic_friction's six results) with its faults:
+    contamination raises break-away more than Coulomb (contaminated_friction_levels, the same mapping as the
+    rod's), spool sticking adds spool_sticking_force_n x severity to the break-away force."""
+    def p(i):
+        return blk[i * stride + lane]
+    def d(i):
+        return blk[(N_PARAMS + i) * stride + lane]
+    s_cf = level_at(blk, lane, stride, t, FR.contamination_friction)
+    s_ss = level_at(blk, lane, stride, t, FR.spool_sticking)
+    coulomb, breakaway = contaminated_friction_levels(
+        p(IX.friction_coulomb_spool_n), p(IX.friction_breakaway_spool_n), s_cf,
+        p(IX.contamination_coulomb_factor), p(IX.contamination_breakaway_factor))
+    return elastoplastic_friction(
+        vs, zs, coulomb, breakaway + s_ss * p(IX.spool_sticking_force_n), d(DX.inv_stribeck_v),
+        p(IX.friction_presliding_displacement_spool_m), p(IX.friction_bristle_damping_ratio),
+        p(IX.friction_elastic_fraction), d(DX.inv_loading_v), p(IX.spool_damping_n_s_m), p(IX.spool_mass_kg))
+
+
+@jit
+def rod_friction(blk, lane, stride, t, v, z):
+    """Rod/packing and guide friction (elastoplastic_friction's six results), seed 000 eq. 3's F_r and
+    sigma_cyl y', with contamination on break-away, Coulomb and the viscous part (its own factors: silt
+    locks the spool's micrometre clearances, while the rod's seals wipe it and wear; parameters.csv)."""
+    def p(i):
+        return blk[i * stride + lane]
+    def d(i):
+        return blk[(N_PARAMS + i) * stride + lane]
+    s_cf = level_at(blk, lane, stride, t, FR.contamination_friction)
+    coulomb, breakaway = contaminated_friction_levels(
+        p(IX.friction_coulomb_rod_n), p(IX.friction_breakaway_rod_n), s_cf,
+        p(IX.contamination_rod_coulomb_factor), p(IX.contamination_rod_breakaway_factor))
+    viscous = p(IX.cylinder_damping_n_s_m) * (1.0 + s_cf * (p(IX.contamination_viscous_factor) - 1.0))
+    return elastoplastic_friction(
+        v, z, coulomb, breakaway, d(DX.inv_stribeck_v), p(IX.friction_presliding_displacement_rod_m),
+        p(IX.friction_bristle_damping_ratio), p(IX.friction_elastic_fraction), d(DX.inv_loading_v), viscous,
+        d(DX.moving_mass_kg))
 
 
 @jit
 def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
-    """Time derivatives of the 8 states and the part of their Jacobian the integrator uses.
+    """Time derivatives of the 10 states and the part of their Jacobian the integrator uses.
 
-    Returns (f, j, c): f and j are 8-tuples, j[i] = d f[i] / d s[i] clamped to
-    <= 0; c = (d f_p1/d v, d f_p2/d v, d f_v/d p1, d f_v/d p2), the
-    pressure-velocity coupling of the hydraulic resonance (sims.core.ros2).
+    Returns (f, j, c): f and j are 10-tuples, j[i] = d f[i] / d s[i] clamped to <= 0; c holds the
+    couplings W keeps (hooks.w_factor): the rod's arrowhead with hub v and spokes p1, p2, z_rod
+    (d f_p1/d v, d f_p2/d v, d f_v/d p1, d f_v/d p2, d f_v/d z_rod, d f_zrod/d v; the hydraulic resonance
+    and the rod's stick mode) and the spool's (v_s, z_s) block (d f_vs/d z_s, d f_zs/d v_s; its stick mode).
     """
     def p(i):
         return blk[i * stride + lane]
     def d(i):
         return blk[(N_PARAMS + i) * stride + lane]
 
-    p_sec, xs, vs, p1, p2, y, v, y_lag = s
+    p_sec, xs, vs, p1, p2, y, v, y_lag, zs, zr = s
 
     # --- faults as time-dependent parameter changes -----------------------------------------
-    s_cf = level_at(blk, lane, stride, t, FR.contamination_friction)
-    s_ss = level_at(blk, lane, stride, t, FR.spool_sticking)
     s_sl = level_at(blk, lane, stride, t, FR.spring_loss)
     s_lk = level_at(blk, lane, stride, t, FR.leakage)
     s_dc = level_at(blk, lane, stride, t, FR.decalibration)
     s_td = level_at(blk, lane, stride, t, FR.trip_dump_failure)
     s_if = level_at(blk, lane, stride, t, FR.ih_nozzle_fouling)
-    friction_gain = 1.0 + s_cf * (p(IX.contamination_friction_factor) - 1.0)
-    viscous_gain = 1.0 + s_cf * (p(IX.contamination_viscous_factor) - 1.0)
+    s_ae = level_at(blk, lane, stride, t, FR.air_entrainment)
     # Branch-free (a select, not a short-circuit `and`): conditional loads would stop SIMD.
     jam_flag = p(IX.fault_spool_sticking_jam)
     jam_severity = p(IX.fault_spool_sticking_severity)
@@ -135,20 +213,23 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     inv_tau_ih = d(DX.inv_ih_tau) / (1.0 + s_if * (p(IX.ih_fouling_lag_factor) - 1.0))
     f_psec = first_order_lag_rate(p_sec_target, p_sec, inv_tau_ih)
 
-    # --- servo spool, seed 000 eq. 1: M x'' + sigma x' + K (x + x0 + r y) = P_sec A ---------------------
+    # --- servo spool, seed 000 eq. 1: M x'' + sigma x' + K (x + x0 + r y) = P_sec A + F_flow -------------
+    # sigma x' is the viscous part of the spool's elasto-plastic friction (spool_friction).
     spool_rate = p(IX.spool_spring_rate_n_m) * (1.0 - s_sl * p(IX.spring_loss_centring_share))
     f_spring_spool = spool_rate * (xs + d(DX.spool_preload_m) + p(IX.feedback_ratio) * y)
-    fr_spool, dfr_spool = friction_force(
-        vs, p(IX.friction_coulomb_spool_n) * friction_gain,
-        p(IX.friction_breakaway_spool_n) * friction_gain + s_ss * p(IX.spool_sticking_force_n),
-        d(DX.inv_stribeck_v), p(IX.spool_damping_n_s_m), d(DX.inv_smoothing_v))
+    fr_spool, dfz_spool, dfv_spool, rate_zs, drz_spool, drv_spool = spool_friction(blk, lane, stride, t, vs, zs)
     travel = p(IX.spool_travel_max_m)
     f_stop_spool, dstop_spool = end_stop_force(xs, vs, -travel, travel, p(IX.spool_stop_stiffness_n_m), p(IX.spool_stop_damping_n_s_m))
+    # Steady flow force of the metering jets (Merritt sec. 5.4), a centring spring of ~0.43 w dp per edge.
+    f_flow_spool, _dflow = four_way_valve_flow_force(xs, p_supply, p_tank, p1, p2, d(DX.flow_force_gain),
+                                                     p(IX.spool_overlap_m), p(IX.spool_max_opening_m))
     inv_ms = d(DX.inv_spool_mass)
     jam_rate = 1.0e3  # 1/s: a jammed spool's velocity decays in ~1 ms and its position is frozen
-    f_xs = vs * (1.0 - jammed)
-    f_vs = (1.0 - jammed) * (p_sec * p(IX.spool_pilot_area_m2) - f_spring_spool - fr_spool + f_stop_spool) * inv_ms - jammed * jam_rate * vs
-    j_vs = (1.0 - jammed) * (dstop_spool - dfr_spool) * inv_ms - jammed * jam_rate
+    free = 1.0 - jammed
+    f_xs = vs * free
+    f_vs = free * (p_sec * p(IX.spool_pilot_area_m2) - f_spring_spool - fr_spool + f_stop_spool + f_flow_spool) * inv_ms - jammed * jam_rate * vs
+    j_vs = free * (dstop_spool - dfv_spool) * inv_ms - jammed * jam_rate
+    f_zs = rate_zs
 
     # --- 4-way valve on the primary header ------------------------------------------------------
     clearance = p(IX.spool_clearance_conductance_m3_s_pa) * (1.0 + s_lk * (p(IX.leakage_spool_wear_factor) - 1.0))
@@ -172,44 +253,47 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     area_cap = d(DX.area_cap_m2)
     area_rod = d(DX.area_rod_side_m2)
     v1, v2 = chamber_volumes(y, p(IX.cylinder_stroke_m), area_cap, area_rod, p(IX.dead_volume_cap_m3), p(IX.dead_volume_rod_m3))
-    beta = p(IX.bulk_modulus_pa) * p(IX.bulk_modulus_factor)
+    # Oil with entrained air: the tangent bulk modulus of each chamber at its own pressure
+    # (sims.components.chamber.effective_bulk_modulus; the air_entrainment fault adds free air).
+    air = p(IX.entrained_air_fraction) + s_ae * p(IX.air_entrainment_fraction)
+    beta1, dbeta1 = effective_bulk_modulus(p1, air, p(IX.air_polytropic_coefficient), p(IX.oil_bulk_modulus_pa), p(IX.atmospheric_pressure_pa))
+    beta2, dbeta2 = effective_bulk_modulus(p2, air, p(IX.air_polytropic_coefficient), p(IX.oil_bulk_modulus_pa), p(IX.atmospheric_pressure_pa))
+    factor = p(IX.bulk_modulus_factor)
     c_leak = p(IX.piston_leakage_m3_s_pa) + s_lk * p(IX.leakage_piston_m3_s_pa)
     q_leak = c_leak * (p1 - p2)
     cav1, dcav1 = cavitation_floor_rate(p1, p(IX.cavitation_pressure_pa), p(IX.cavitation_rate_1_s))
     cav2, dcav2 = cavitation_floor_rate(p2, p(IX.cavitation_pressure_pa), p(IX.cavitation_rate_1_s))
-    # dp/dt = beta / V * (net inflow): chamber_pressure_rate (Merritt eq. 2-37) with the two
-    # beta / V factors from one division, beta / V1 = beta V2 / (V1 V2); reused for the Jacobian.
+    # dp/dt = beta(p) / V * (net inflow): chamber_pressure_rate (Merritt eq. 2-37) with the two
+    # 1 / V factors from one division, 1 / V1 = V2 / (V1 V2); reused for the Jacobian.
     inv_v1v2 = 1.0 / (v1 * v2)
-    stiff1 = chamber_pressure_rate(beta, 1.0, v2 * inv_v1v2)
-    stiff2 = chamber_pressure_rate(beta, 1.0, v1 * inv_v1v2)
-    f_p1 = stiff1 * (q_a - q_dump - q_leak - area_cap * v) + cav1
-    f_p2 = stiff2 * (q_b + q_leak + area_rod * v) + cav2
-    j_p1 = stiff1 * (dqa - g_dump - c_leak) + dcav1
-    j_p2 = stiff2 * (dqb - c_leak) + dcav2
+    stiff1 = chamber_pressure_rate(beta1 * factor, 1.0, v2 * inv_v1v2)
+    stiff2 = chamber_pressure_rate(beta2 * factor, 1.0, v1 * inv_v1v2)
+    inflow1 = q_a - q_dump - q_leak - area_cap * v
+    inflow2 = q_b + q_leak + area_rod * v
+    f_p1 = stiff1 * inflow1 + cav1
+    f_p2 = stiff2 * inflow2 + cav2
+    j_p1 = stiff1 * (dqa - g_dump - c_leak) + dbeta1 * factor * v2 * inv_v1v2 * inflow1 + dcav1
+    j_p2 = stiff2 * (dqb - c_leak) + dbeta2 * factor * v1 * inv_v1v2 * inflow2 + dcav2
 
     # --- rod, lever, spring, guide (seed 000 eqs. 2-3) ----------------------------------------------------
-    ratio = d(DX.lever_ratio)
-    lift = y * ratio
-    spring_guide = spring_pack_force(lift, p(IX.closing_spring_rate_n_m) * (1.0 - s_sl),
-                                     p(IX.closing_spring_preload_n) * (1.0 - s_sl), d(DX.inv_spring_engagement))
-    steam_guide = p(IX.steam_force_closed_n) * (1.0 - steam_flow_fraction(lift, p(IX.shutter_count), p(IX.shutter_spacing_m), d(DX.inv_shutter_span)))
-    f_load = d(DX.weight_n) + (spring_guide + steam_guide) * ratio
-    fr_rod, dfr_rod = friction_force(
-        v, p(IX.friction_coulomb_rod_n) * friction_gain, p(IX.friction_breakaway_rod_n) * friction_gain,
-        d(DX.inv_stribeck_v), p(IX.cylinder_damping_n_s_m) * viscous_gain, d(DX.inv_smoothing_v))
+    f_load, _frac = steam_and_spring_load(blk, lane, stride, t, y)
+    fr_rod, dfz_rod, dfv_rod, rate_zr, drz_rod, drv_rod = rod_friction(blk, lane, stride, t, v, zr)
     f_stop, dstop = end_stop_force(y, v, 0.0, p(IX.cylinder_stroke_m), p(IX.rod_stop_stiffness_n_m), p(IX.rod_stop_damping_n_s_m))
     inv_m = d(DX.inv_mass)
     f_y = v
     f_v = (pressure_force(p1, p2, area_cap, area_rod) - fr_rod - f_load + f_stop) * inv_m
-    j_v = (dstop - dfr_rod) * inv_m
+    j_v = (dstop - dfv_rod) * inv_m
+    f_zr = rate_zr
 
     # --- LVDT lag (sensor_lag); with tau = 0 the state is unused (see outputs) ----------------------------------
     inv_tau_lvdt = d(DX.inv_lvdt_tau)
     f_lag = (y - y_lag) * inv_tau_lvdt
 
-    f = (f_psec, f_xs, f_vs, f_p1, f_p2, f_y, f_v, f_lag)
-    j = (-inv_tau_ih, 0.0, min(j_vs, 0.0), min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0), -inv_tau_lvdt)
-    c = (-stiff1 * area_cap, stiff2 * area_rod, area_cap * inv_m, -area_rod * inv_m)  # beta/V from above
+    f = (f_psec, f_xs, f_vs, f_p1, f_p2, f_y, f_v, f_lag, f_zs, f_zr)
+    j = (-inv_tau_ih, 0.0, min(j_vs, 0.0), min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0), -inv_tau_lvdt,
+         min(drz_spool, 0.0), min(drz_rod, 0.0))
+    c = (-stiff1 * area_cap, stiff2 * area_rod, area_cap * inv_m, -area_rod * inv_m, -dfz_rod * inv_m, drv_rod,
+         -free * dfz_spool * inv_ms, drv_spool)
     return f, j, c
 
 
@@ -220,7 +304,7 @@ def outputs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
         return blk[i * stride + lane]
     def d(i):
         return blk[(N_PARAMS + i) * stride + lane]
-    p_sec, xs, vs, p1, p2, y, v, y_lag = s
+    p_sec, xs, vs, p1, p2, y, v, y_lag, zs, zr = s
     f, _j, _c = rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s)
     acceleration = f[6]
     s_dc = level_at(blk, lane, stride, t, FR.decalibration)
@@ -228,19 +312,9 @@ def outputs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     area_cap = d(DX.area_cap_m2)
     area_rod = d(DX.area_rod_side_m2)
     f_pressure = pressure_force(p1, p2, area_cap, area_rod)
-    s_cf = level_at(blk, lane, stride, t, FR.contamination_friction)
-    s_sl = level_at(blk, lane, stride, t, FR.spring_loss)
-    ratio = d(DX.lever_ratio)
-    lift = y * ratio
-    frac = steam_flow_fraction(lift, p(IX.shutter_count), p(IX.shutter_spacing_m), d(DX.inv_shutter_span))
-    spring_guide = spring_pack_force(lift, p(IX.closing_spring_rate_n_m) * (1.0 - s_sl),
-                                     p(IX.closing_spring_preload_n) * (1.0 - s_sl), d(DX.inv_spring_engagement))
-    f_load = d(DX.weight_n) + (spring_guide + p(IX.steam_force_closed_n) * (1.0 - frac)) * ratio
-    fr_rod, _dfr = friction_force(
-        v, p(IX.friction_coulomb_rod_n) * (1.0 + s_cf * (p(IX.contamination_friction_factor) - 1.0)),
-        p(IX.friction_breakaway_rod_n) * (1.0 + s_cf * (p(IX.contamination_friction_factor) - 1.0)),
-        d(DX.inv_stribeck_v), p(IX.cylinder_damping_n_s_m) * (1.0 + s_cf * (p(IX.contamination_viscous_factor) - 1.0)),
-        d(DX.inv_smoothing_v))
+    lift = y * d(DX.lever_ratio)
+    f_load, frac = steam_and_spring_load(blk, lane, stride, t, y)
+    fr_rod = rod_friction(blk, lane, stride, t, v, zr)[0]
     mass = d(DX.moving_mass_kg)
     # Seed 000 eq. 3, right side: M y'' + sigma y' + F_load + F_r (sigma y' is inside fr_rod).
     f_dynamic = mass * acceleration + fr_rod + f_load
@@ -258,7 +332,8 @@ def outputs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
 def steam_fraction(blk, lane, stride, y):
     """Steam-flow fraction the shutters pass at rod position y [-] (sims.components.shutters)."""
     return steam_flow_fraction(y * blk[(N_PARAMS + DX.lever_ratio) * stride + lane], blk[IX.shutter_count * stride + lane],
-                               blk[IX.shutter_spacing_m * stride + lane], blk[(N_PARAMS + DX.inv_shutter_span) * stride + lane])
+                               blk[(N_PARAMS + DX.shutter_spacing_full_m) * stride + lane],
+                               blk[(N_PARAMS + DX.inv_shutter_span) * stride + lane])
 
 
 @jit
@@ -281,14 +356,14 @@ def initial_state(blk, lane, stride, command_ma, supply_factor):
     p_sec0 = ih_static_pressure(command_ma, p(IX.ih_pressure_at_4ma_pa), p(IX.ih_pressure_at_20ma_pa),
                                 p(IX.ih_zero_offset_pa), p(IX.ih_span_factor), p(IX.ih_max_output_pa))
     ratio = d(DX.lever_ratio)
-    load = d(DX.weight_n) + spring_pack_force(y0 * ratio, p(IX.closing_spring_rate_n_m), p(IX.closing_spring_preload_n), d(DX.inv_spring_engagement)) * ratio
+    load = steam_and_spring_load(blk, lane, stride, 0.0, y0)[0]  # weight, spring and steam at the start
     ps = p(IX.supply_pressure_pa) * supply_factor
     a1 = d(DX.area_cap_m2)
     a2 = d(DX.area_rod_side_m2)
     # p1 A1 - p2 A2 = load with p1 + p2 = p_s (symmetric critical-centre valve at null).
     p1 = (load + ps * a2) / (a1 + a2) if ps > 0.0 else 0.0
     p2 = ps - p1 if ps > 0.0 else 0.0
-    return (p_sec0, 0.0, 0.0, p1, p2, y0, 0.0, y0)
+    return (p_sec0, 0.0, 0.0, p1, p2, y0, 0.0, y0, 0.0, 0.0)  # friction unloaded: both bristles at 0
 
 
 @jit
@@ -301,5 +376,13 @@ def numerically_sound(blk, lane, stride, s):
     if abs(s[3]) > limit_p or abs(s[4]) > limit_p or abs(s[0]) > 1e7:
         ok = False
     if s[5] < -0.01 or s[5] > p(IX.cylinder_stroke_m) + 0.01 or abs(s[1]) > 0.1:
+        ok = False
+    # A bristle never deflects much beyond its presliding displacement (|z_ss| <= x_ps): far beyond is a
+    # numerical failure, not friction.
+    # A frictionless part (Fs = Fc = 0) has no bristle force, its z just integrates v: not checked.
+    spool_rubs = max(p(IX.friction_breakaway_spool_n), p(IX.friction_coulomb_spool_n)) > 0.0
+    rod_rubs = max(p(IX.friction_breakaway_rod_n), p(IX.friction_coulomb_rod_n)) > 0.0
+    if (spool_rubs and abs(s[8]) > 100.0 * p(IX.friction_presliding_displacement_spool_m)) or (
+            rod_rubs and abs(s[9]) > 100.0 * p(IX.friction_presliding_displacement_rod_m)):
         ok = False
     return ok
