@@ -48,7 +48,7 @@ def main(argv) -> int:
                   f" accepted {m.solver_steps_rejected:5d} rejected", flush=True)
         n = 512
         rng = np.random.default_rng(0)
-        spread = {"friction_coulomb_rod_n": 0.3, "supply_pressure_pa": 0.1, "bulk_modulus_pa": 0.2}
+        spread = {"friction_coulomb_rod_n": 0.3, "supply_pressure_pa": 0.1, "oil_bulk_modulus_pa": 0.2}
         params = table.build(n, {k: table.by_name[k].default * (1 + s * rng.uniform(-1, 1, n)) for k, s in spread.items()})
         best = np.inf
         for _ in range(2):

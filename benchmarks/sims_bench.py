@@ -34,7 +34,7 @@ ACCURACY_TARGET = 0.001  # of stroke
 
 def _perturbed(table, n, seed=1):
     rng = np.random.default_rng(seed)
-    spread = {"supply_pressure_pa": 0.1, "bulk_modulus_pa": 0.2, "friction_coulomb_rod_n": 0.3,
+    spread = {"supply_pressure_pa": 0.1, "oil_bulk_modulus_pa": 0.2, "friction_coulomb_rod_n": 0.3,
               "guide_mass_kg": 0.2, "closing_spring_preload_n": 0.1, "spool_port_width_m": 0.2}
     return {k: table.by_name[k].default * (1 + s * rng.uniform(-1, 1, n)) for k, s in spread.items()}
 
@@ -169,7 +169,7 @@ sampling: random
 chunk_size: {chunk}
 tolerances:
   supply_pressure_pa: {{dist: normal, sd: 0.03, relative: true}}
-  bulk_modulus_pa: {{dist: lognormal, sigma: 0.1, relative: true}}
+  entrained_air_fraction: {{dist: lognormal, sigma: 0.5, relative: true}}
   friction_coulomb_rod_n: {{dist: uniform, low: -0.3, high: 0.3, relative: true}}
 faults:
   contamination_friction: {{probability: 0.3, severity: {{dist: uniform, low: 0.0, high: 1.0}}}}

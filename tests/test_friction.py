@@ -24,7 +24,7 @@ VISCOUS_N_S_M = 90.0             # st_lp spool_damping_n_s_m
 PRESLIDING_M = 2e-6
 DAMPING_RATIO = 1.0
 ELASTIC_FRACTION = 0.8
-LOADING_M_S = 1e-6               # eps of the plastic flow's C1 start (friction_loading_velocity_m_s)
+LOADING_M_S = 1e-6               # eps of the plastic flow's C2 start (friction_loading_velocity_m_s)
 SIGMA0, SIGMA1 = bristle_coefficients(BREAKAWAY_N, PRESLIDING_M, DAMPING_RATIO, MASS_KG)
 
 
@@ -109,7 +109,7 @@ def plastic_presliding(force, beta=ELASTIC_FRACTION):
     """
     def alpha(r):
         q = min(max((r - beta) / (1.0 - beta), 0.0), 1.0)
-        return q * q * (3.0 - 2.0 * q)
+        return q ** 3 * (10.0 - 15.0 * q + 6.0 * q * q)  # quintic smoothstep
     z_end = force / SIGMA0
     x, _err = quad(lambda z: 1.0 / (1.0 - alpha(SIGMA0 * z / BREAKAWAY_N) * SIGMA0 * z / BREAKAWAY_N), 0.0, z_end,
                    points=[beta * BREAKAWAY_N / SIGMA0], epsabs=1e-18, epsrel=1e-12)
@@ -182,9 +182,10 @@ def breakaway_force(rtol, beta=ELASTIC_FRACTION, eps=LOADING_M_S):
 
 def test_breakaway_when_the_ramp_reaches_fs():
     """Hand calculation: quasi-static equilibrium exists while F < sigma0 z_ss(0) = Fs; then the Stribeck
-    drop (Fs -> Fc) accelerates the part away. Tolerance 0.5 % of Fs: the ramp's overshoot while the part
-    covers 10 x_ps (accelerating at (F - g)/m, it takes a few ms: < 1 N at 100 N/s)."""
-    assert breakaway_force(1e-10) == pytest.approx(BREAKAWAY_N, rel=5e-3)
+    drop (Fs -> Fc) accelerates the part away. Tolerance 1 % of Fs: quasi-statically the part has crept
+    10 x_ps only at 0.99999 Fs (the quadrature plastic_presliding), but near Fs its plastic creep under the
+    100 N/s ramp reaches a tenth of vs, where g(v) is already 1 % below Fs (measured: 150.2 N)."""
+    assert breakaway_force(1e-10) == pytest.approx(BREAKAWAY_N, rel=1e-2)
 
 
 # --- the Jacobian entries ------------------------------------------------------------------------------
@@ -198,9 +199,9 @@ def test_partials_match_finite_differences():
         r = SIGMA0 * abs(z) / level(v)
         q = (r - ELASTIC_FRACTION) / (1 - ELASTIC_FRACTION)
         if min(abs(q), abs(q - 1.0)) < 1e-3:
-            continue   # smoothstep's clamp: C1 but not C2, central differences straddle it
+            continue   # smoothstep's clamp: C2 but not C3, central differences straddle it
         _rate, _force, (drz, drv, dfz, dfv) = law(v, z)
-        hz = 1e-6 * PRESLIDING_M
+        hz = 1e-6 * min(PRESLIDING_M, (1.0 - ELASTIC_FRACTION) * level(v) / SIGMA0)  # << the plastic band in z
         hv = 1e-7 * abs(v)
         rz = [law(v, z + e)[0] for e in (hz, -hz)]
         fz = [law(v, z + e)[1] for e in (hz, -hz)]

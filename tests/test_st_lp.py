@@ -17,7 +17,7 @@ T = MODEL.table
 STROKE = T.by_name["stroke_m"].default
 
 PERTURBED = {  # parameter: relative spread of the random variants (within the table's ranges)
-    "supply_pressure_pa": 0.15, "bulk_modulus_pa": 0.3, "spool_spring_rate_n_m": 0.1, "spool_damping_n_s_m": 0.3,
+    "supply_pressure_pa": 0.15, "oil_bulk_modulus_pa": 0.3, "entrained_air_fraction": 0.5, "spool_spring_rate_n_m": 0.1, "spool_damping_n_s_m": 0.3,
     "spool_port_width_m": 0.3, "cylinder_damping_n_s_m": 0.5, "friction_coulomb_rod_n": 0.5, "guide_mass_kg": 0.3,
     "closing_spring_rate_n_m": 0.2, "closing_spring_preload_n": 0.2, "ih_time_constant_s": 0.3, "dead_volume_cap_m3": 0.3,
 }
@@ -54,10 +54,20 @@ def test_fast_core_matches_stiff_reference_on_a_trip():
     assert 0.0 < result.metrics.trip_closure_time_s[0] < 0.5
 
 
-def test_hydraulic_natural_frequency_matches_merritt():
-    """Spool locked at centre, no friction, no load spring: w_h = sqrt(beta (A1^2/V1 + A2^2/V2) / M)."""
+def mixture_bulk_modulus(p_gauge, air, p_atm=101325.0, beta_oil=1.6e9):
+    """Oil with free air x0 (volume share at 1 atm) compressed isothermally to P = p + p_atm, written from the
+    volumes: V = V_L + V_G0 p_atm / P, beta = -V dP/dV = (V_L + V_G) / (V_L / beta_L + V_G / P)."""
+    v_l, v_g = 1.0 - air, air * p_atm / (p_gauge + p_atm)
+    return (v_l + v_g) / (v_l / beta_oil + v_g / (p_gauge + p_atm))
+
+
+@pytest.mark.parametrize("air", [0.0, 0.01])
+def test_hydraulic_natural_frequency_matches_merritt(air):
+    """Spool locked at centre, no friction, no load spring: w_h = sqrt((A1^2 beta1/V1 + A2^2 beta2/V2) / M)
+    (Merritt sec. 6.3), beta_i the chamber's bulk modulus at its pressure: the air-free oil's without air,
+    the mixture's with 1 % free air (written from the volumes)."""
     p = {n: T.by_name[n].default for n in T.names}
-    overrides = {
+    overrides = {"entrained_air_fraction": air,
         "fault_spool_sticking_severity": 1.0, "fault_spool_sticking_jam": 1.0, "fault_spool_sticking_onset_s": 0.0,
         "spool_clearance_conductance_m3_s_pa": 0.0, "friction_coulomb_rod_n": 0.0, "friction_breakaway_rod_n": 0.0,
         "cylinder_damping_n_s_m": 0.0, "closing_spring_rate_n_m": 0.0,
@@ -81,7 +91,10 @@ def test_hydraulic_natural_frequency_matches_merritt():
     v2 = p["dead_volume_rod_m3"] + a2 * (p["cylinder_stroke_m"] - y0)
     ratio = p["lever_valve_arm_m"] / p["lever_rod_arm_m"]
     mass = p["rod_mass_kg"] + p["lever_inertia_kg_m2"] / p["lever_rod_arm_m"] ** 2 + p["guide_mass_kg"] * ratio ** 2
-    w_h = math.sqrt(p["bulk_modulus_pa"] * (a1 ** 2 / v1 + a2 ** 2 / v2) / mass)
+    p1, p2 = trace.p1_pa.to_numpy()[sel].mean(), trace.p2_pa.to_numpy()[sel].mean()
+    beta1 = mixture_bulk_modulus(p1, air, beta_oil=p["oil_bulk_modulus_pa"])
+    beta2 = mixture_bulk_modulus(p2, air, beta_oil=p["oil_bulk_modulus_pa"])
+    w_h = math.sqrt((beta1 * a1 ** 2 / v1 + beta2 * a2 ** 2 / v2) / mass)
     assert f_sim == pytest.approx(w_h / (2 * math.pi), rel=0.02)
 
 
@@ -96,7 +109,7 @@ def test_chamber_pressure_conserved_with_all_ports_closed():
     """Spool jammed at centre, no leakage anywhere: the oil in each chamber is conserved, so
     p changes only by -beta dV / V as the rod settles (Merritt eq. 2-37)."""
     overrides = {"fault_spool_sticking_severity": 1.0, "fault_spool_sticking_jam": 1.0,
-                 "spool_clearance_conductance_m3_s_pa": 0.0, "piston_leakage_m3_s_pa": 0.0}
+                 "spool_clearance_conductance_m3_s_pa": 0.0, "piston_leakage_m3_s_pa": 0.0, "entrained_air_fraction": 0.0}
     result = simulate("st_lp", "hold", n_variants=1, overrides=overrides, dt_s=1e-5, duration_s=1.0,
                       profile_settings={"level": 0.5}, record=(0,))
     tr = result.traces[0]
@@ -104,7 +117,7 @@ def test_chamber_pressure_conserved_with_all_ports_closed():
     a1 = math.pi / 4 * p["piston_diameter_m"] ** 2
     v1_0 = p["dead_volume_cap_m3"] + a1 * tr.position_m.iloc[0]
     v1 = p["dead_volume_cap_m3"] + a1 * tr.position_m.to_numpy()
-    beta = p["bulk_modulus_pa"]
+    beta = p["oil_bulk_modulus_pa"]  # no air: constant
     predicted = tr.p1_pa.iloc[0] - beta * np.log(v1 / v1_0)  # closed chamber, constant beta
     assert np.max(np.abs(tr.p1_pa.to_numpy() - predicted)) < 0.002 * (tr.p1_pa.max() - tr.p1_pa.min() + 1e3)
 
@@ -152,7 +165,7 @@ def test_nan_variant_is_flagged_and_neighbours_unchanged(rng):
     params = T.build(n, random_variants(rng, n))
     clean, status_clean = _metrics_for(params)
     broken = params.copy()
-    broken[T.names.index("bulk_modulus_pa"), 5] = np.nan
+    broken[T.names.index("oil_bulk_modulus_pa"), 5] = np.nan
     m, status = _metrics_for(broken)
     assert status[5] == 1 and status_clean[5] == 0
     assert np.isnan(m[:, 5]).all()
