@@ -41,7 +41,7 @@ from ..results import manifest_from_text
 from ..io import atomic_write_bytes
 from .chunks import CHUNK_RE, chunk_bytes, chunk_file, chunk_range, inspect_chunk, sha256
 from .sampling import sample_chunk
-from .schema import OPERATORS, Campaign
+from .schema import OPERATORS, Campaign, metric_column
 
 MANIFEST = "_manifest.json"  # leading "_": pyarrow (and pandas.read_parquet) skip it
 
@@ -67,33 +67,78 @@ def evaluate_chunk(c: Campaign, k: int) -> pd.DataFrame:
     return evaluate_variants(c, params, cols)
 
 
+SOLVER_STATS = ("steps_accepted", "steps_rejected", "error_estimate_max")  # the solver_* columns of each test
+ALARM_METRICS = {"position_deviation": "position_alarm_time_s", "pressure_band": "pressure_alarm_time_s"}
+
+
 def evaluate_variants(c: Campaign, params: np.ndarray, cols: pd.DataFrame) -> pd.DataFrame:
-    """Simulate and judge sampled variants (``params``, ``cols`` as from sampling.sample_chunk)."""
+    """Simulate and judge sampled variants (``params``, ``cols`` as from sampling.sample_chunk).
+
+    Every test of the campaign runs on the same parameter matrix (the same draws, the same fault
+    onsets in each test's own time). A single-profile campaign's columns carry no test prefix.
+    """
     spec = c.spec
     n = params.shape[1]
-    profile = spec.profiles.build_profile(c.profile, c.profile_settings, c.duration_s)
-    settings = spec.metric_settings(profile, c.metric_settings, "metrics")
-    metrics, status, _cols, _tr, step_stats = spec.run_kernel(spec, params, profile, c.solver, settings, (), None, DEFAULT_BLOCK)
-    ok = status == 0
-    for j, name in enumerate(spec.metric_names):
-        cols[f"metric_{name}"] = metrics[j]
-    for name in ("steps_accepted", "steps_rejected", "error_estimate_max"):
-        cols[f"solver_{name}"] = step_stats[name]
+    ok = np.ones(n, dtype=bool)
+    test_ok = {}
+    values = {}  # metric column -> its array (what the criteria judge)
+    for test in c.tests:
+        profile = spec.profiles.build_profile(test.profile, test.profile_settings, test.duration_s)
+        settings = spec.metric_settings(profile, test.metric_settings, "metrics")
+        metrics, status, _cols, _tr, step_stats = spec.run_kernel(spec, params, profile, test.solver, settings, (), None,
+                                                                  DEFAULT_BLOCK)
+        for j, name in enumerate(spec.metric_names):
+            values[test.column(name)] = metrics[j]
+            cols[test.column(name)] = metrics[j]
+        for name in SOLVER_STATS:
+            cols[test.column(name, "solver")] = step_stats[name]
+        test_ok[test.name] = status == 0
+        ok &= status == 0
+    if c.is_programme:
+        for column, times in _programme_time_columns(c, values, n).items():
+            cols[column] = times
     stroke = params[spec.table.names.index(spec.stroke_parameter)]
     failed = np.zeros(n, dtype=bool)
 
     def nullable(flags: np.ndarray) -> pd.arrays.BooleanArray:
-        # A numerically failed variant neither passes nor fails: its verdicts are null.
+        # A numerically failed variant (in any of its tests) neither passes nor fails: its verdicts are null.
         return pd.arrays.BooleanArray(flags & ok, ~ok)
 
     for crit in c.criteria:
-        values = metrics[list(spec.metric_names).index(crit.metric)]
-        violated = OPERATORS[crit.op](np.abs(values) if crit.absolute else values, crit.threshold_for(stroke))
+        judged = values[crit.column]
+        violated = OPERATORS[crit.op](np.abs(judged) if crit.absolute else judged, crit.threshold_for(stroke))
         failed |= violated
         cols[f"fail_{crit.name}"] = nullable(violated)
     cols["failed"] = nullable(failed)
-    cols["status"] = pd.Categorical(np.where(ok, "ok", "numerics_failed"), categories=["ok", "numerics_failed"])
+    cols["status"] = _status(ok)
+    if c.is_programme:
+        for name, passed in test_ok.items():
+            cols[f"status_{name}"] = _status(passed)
     return pd.DataFrame(cols)
+
+
+def _status(ok: np.ndarray) -> pd.Categorical:
+    return pd.Categorical(np.where(ok, "ok", "numerics_failed"), categories=["ok", "numerics_failed"])
+
+
+def _programme_time_columns(c: Campaign, values: dict, n: int) -> dict:
+    """The alarm and tracking-exceedance times of a programme on one time line, its tests back to back
+    (``Campaign.test_start_s``): what the FMEA's detection compares (an alarm counts if raised before or
+    when the criterion is violated). A monitor counts only in the tests that declare it; inf = never."""
+    start = c.test_start_s
+    out = {}
+    for monitor, metric in ALARM_METRICS.items():
+        first = np.full(n, np.inf)
+        for test in c.tests:
+            if monitor in test.monitors:
+                t = values[test.column(metric)]
+                first = np.minimum(first, np.where(np.isnan(t), np.inf, start[test.name] + t))
+        out[f"metric_{metric}"] = first
+    tracking = c.tracking_test
+    exceed = np.full(n, np.inf) if tracking is None else \
+        start[tracking] + values[metric_column(tracking, "tracking_exceed_time_s")]
+    out["metric_tracking_exceed_time_s"] = exceed
+    return out
 
 
 def _parquet_bytes(frame: pd.DataFrame, c: Campaign, version: str, k: int) -> bytes:

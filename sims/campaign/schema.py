@@ -183,7 +183,8 @@ class Onset:
     description: str
 
 
-def _onset(value, where: _Where, duration: float) -> Onset:
+def _onset(value, where: _Where, duration: float, span: str = "the test") -> Onset:
+    """``span`` names the time line onsets must fall in (a programme: every test, the same onset in each)."""
     if value is None or (isinstance(value, str) and value == "at_start"):
         return Onset(0.0, None, 0.0, "at_start")
     if isinstance(value, str):
@@ -197,7 +198,7 @@ def _onset(value, where: _Where, duration: float) -> Onset:
             dist = _distribution(t, where / "time_s")
             low, high = dist.support(0.0)
             if low < 0 or high > duration:
-                raise (where / "time_s").error(f"onset times must lie within the test [0, {duration:g}] s, got [{low:g}, {high:g}]")
+                raise (where / "time_s").error(f"onset times must lie within {span} [0, {duration:g}] s, got [{low:g}, {high:g}]")
             return Onset(None, dist, 0.0, f"at a time drawn from {dist.kind}")
         t = _number(t, where / "time_s", 0.0, duration)
         return Onset(t, None, 0.0, f"at t = {t:g} s")
@@ -230,6 +231,12 @@ class Criterion:
     effect: str
     severity: int | None
     text: str
+    test: str = ""  # the programme test whose metric it judges ("" in a single-profile campaign)
+
+    @property
+    def column(self) -> str:
+        """The results column of the judged metric (its test's, in a programme)."""
+        return metric_column(self.test, self.metric)
 
     def threshold_for(self, stroke_m: np.ndarray) -> np.ndarray:
         return self.threshold * stroke_m if self.per_stroke else np.full_like(stroke_m, self.threshold)
@@ -261,6 +268,32 @@ def _threshold_range(value: float, where: _Where, unit: str, duration: float, st
         raise where.error(f"must be >= 0, got {value:g}")
 
 
+def metric_column(test: str, metric: str, kind: str = "metric") -> str:
+    """A per-test results column: ``metric_<metric>`` in a single-profile campaign (its columns
+    as they always were), ``metric_<test>.<metric>`` in a test programme (``kind``: metric or solver)."""
+    return f"{kind}_{test}.{metric}" if test else f"{kind}_{metric}"
+
+
+@dataclass(frozen=True)
+class BenchTest:
+    """One test a campaign runs on every variant: a profile with its settings, duration, solver and monitors.
+
+    A single-profile campaign is one unnamed test (``name == ""``: its result columns carry no test
+    prefix); a programme (``tests:``) lists named ones.
+    """
+
+    name: str
+    profile: str
+    profile_settings: dict
+    duration_s: float
+    solver: Solver
+    monitors: dict
+    metric_settings: dict  # the kernel's monitor and tracking-exceedance settings for this test
+
+    def column(self, metric: str, kind: str = "metric") -> str:
+        return metric_column(self.name, metric, kind)
+
+
 @dataclass
 class Campaign:
     file: str
@@ -268,10 +301,7 @@ class Campaign:
     name: str
     model: str
     parameters: dict
-    profile: str
-    profile_settings: dict
-    duration_s: float
-    solver: Solver
+    tests: list  # BenchTest, in the order the programme lists them (one unnamed test for `profile:`)
     samples: int
     seed: int
     sampling: str
@@ -279,12 +309,71 @@ class Campaign:
     tolerances: dict  # name -> Distribution
     faults: dict  # family -> Fault
     criteria: list
-    monitors: dict
     output: Path
     description: str = ""
-    metric_settings: dict = field(default_factory=dict)
     fmea: dict = field(default_factory=dict)  # item, function, mission_time_h, custom rating tables (for fmea report)
     rare: object = None  # sims.campaign.rare.RareSampling when `sampling` is a rare-event mapping
+
+    @property
+    def is_programme(self) -> bool:
+        return bool(self.tests[0].name)
+
+    # The properties below describe the whole campaign for the readers that see one time line (the
+    # budget guard, `sims validate`, the FMEA worksheet). A programme's time line is its tests back
+    # to back in their listed order ("programme time", docs/campaigns.md).
+
+    @property
+    def profile(self) -> str:
+        if not self.is_programme:
+            return self.tests[0].profile
+        return " + ".join(f"{t.name}={t.profile}" for t in self.tests)
+
+    @property
+    def duration_s(self) -> float:
+        """Simulated seconds per variant (a programme: the sum over its tests)."""
+        return float(sum(t.duration_s for t in self.tests))
+
+    @property
+    def test_start_s(self) -> dict:
+        """Programme time at which each test starts (the sum of the durations before it)."""
+        starts, t0 = {}, 0.0
+        for t in self.tests:
+            starts[t.name] = t0
+            t0 += t.duration_s
+        return starts
+
+    @property
+    def solver(self) -> Solver:
+        """The solver (a programme: the one that takes the most steps per simulated second, for budgets)."""
+        from ..guards import solver_steps
+        return max((t.solver for t in self.tests), key=lambda s: solver_steps(s, 1.0))
+
+    @property
+    def monitors(self) -> dict:
+        """The declared monitors (a programme: each monitor as the first test declaring it states it)."""
+        out = {}
+        for t in self.tests:
+            for key, value in t.monitors.items():
+                out.setdefault(key, value)
+        return out
+
+    @property
+    def metric_settings(self) -> dict:
+        """Monitor and tracking settings (a programme: those of the test of the first tracking criterion,
+        whose exceedance time the programme-time column ``metric_tracking_exceed_time_s`` carries)."""
+        return self.tests_by_name[self.tracking_test].metric_settings if self.tracking_test is not None else \
+            self.tests[0].metric_settings
+
+    @property
+    def tracking_test(self) -> str | None:
+        """The test of the first per-stroke tracking criterion: the one whose threshold-exceedance time the
+        kernel records (and, in a programme, ``metric_tracking_exceed_time_s`` carries); None if none."""
+        first = next((x for x in self.criteria if x.metric == "tracking_error_max_m" and x.per_stroke), None)
+        return None if first is None else first.test
+
+    @property
+    def tests_by_name(self) -> dict:
+        return {t.name: t for t in self.tests}
 
     @property
     def spec(self):
@@ -304,10 +393,92 @@ class Campaign:
         return math.ceil(self.samples / self.chunk_size)
 
 
-TOP_KEYS = ("name", "description", "model", "parameters", "profile", "duration", "solver", "samples", "seed", "sampling",
-            "chunk_size", "tolerances", "faults", "criteria", "monitors", "output", "include", "fmea")
+TOP_KEYS = ("name", "description", "model", "parameters", "profile", "tests", "duration", "solver", "samples", "seed",
+            "sampling", "chunk_size", "tolerances", "faults", "criteria", "monitors", "output", "include", "fmea")
+TEST_KEYS = ("name", "profile", "duration", "solver", "monitors")  # a test of a programme: its own run settings
+CRITERION_KEYS = ("name", "metric", "op", "threshold", "abs", "effect", "severity")  # + test, in a programme
 SOLVER_KEYS = ("rtol", "atol", "dt")  # dt: a fixed step instead of error control (comparisons)
 FMEA_KEYS = ("item", "function", "mission_time_h", "occurrence_table", "detection_table", "action_priority_table")
+
+
+def _test_run(spec: dict, where: _Where, model) -> dict:
+    """The run settings of one test (``profile``, ``duration``, ``solver`` of ``spec``, a campaign or a
+    programme's test): profile name and settings, the built profile, the solver."""
+    prof_spec = spec["profile"]
+    if isinstance(prof_spec, str):
+        prof_name, prof_settings = prof_spec, {}
+    else:
+        prof_spec = _mapping(prof_spec, where / "profile", ("name", "settings"), ("name",))
+        prof_name, prof_settings = prof_spec["name"], _dict(prof_spec.get("settings"), where / "profile" / "settings")
+        if not isinstance(prof_name, str):
+            raise (where / "profile" / "name").error(f"must be text, got {type_name(prof_name)}")
+        for key, value in prof_settings.items():
+            _number(value, where / "profile" / "settings" / key)
+    profile_names = model.profiles.PROFILE_NAMES
+    if prof_name not in profile_names:
+        close = difflib.get_close_matches(str(prof_name), profile_names, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else f" (valid: {', '.join(profile_names)})"
+        raise (where / "profile").error(f"unknown profile '{prof_name}'{hint}")
+    duration = _number(spec["duration"], where / "duration", 0.0, 3600.0, strict_low=True) if "duration" in spec else None
+    profile = model.profiles.build_profile(prof_name, prof_settings, duration, where=f"{where.file}: {(where / 'profile').path}")
+    solver_spec = _mapping(spec.get("solver") or {}, where / "solver", SOLVER_KEYS)
+    solver_where = where / "solver"
+    if "dt" in solver_spec and ("rtol" in solver_spec or "atol" in solver_spec):
+        raise solver_where.error("give either a fixed step (dt) or tolerances (rtol/atol), not both")
+    if not model.error_control and ("rtol" in solver_spec or "atol" in solver_spec):
+        raise solver_where.error(f"model {model.name} runs a fixed step only (give solver.dt or nothing)")
+    if "dt" in solver_spec or not model.error_control:
+        own_dt = getattr(profile, "default_dt", None)
+        default_dt = own_dt(model.default_dt_s) if own_dt else model.default_dt_s
+        solver = Solver(fixed_dt_s=_number(solver_spec.get("dt", default_dt), solver_where / "dt", 0.0, 0.01, strict_low=True))
+    else:
+        solver = Solver(rtol=_number(solver_spec.get("rtol", DEFAULT_RTOL), solver_where / "rtol", 1e-12, 0.1),
+                        atol=_number(solver_spec.get("atol", DEFAULT_ATOL), solver_where / "atol", 0.0, strict_low=True))
+    return {"prof_name": prof_name, "prof_settings": prof_settings, "profile": profile, "solver": solver}
+
+
+def _criterion_test(cspec: dict, where: _Where, tests: dict) -> dict:
+    """The programme test a criterion names (``test:``)."""
+    name = cspec["test"]
+    if not isinstance(name, str):
+        raise (where / "test").error(f"must be a test name, got {type_name(name)}")
+    if name not in tests:
+        close = difflib.get_close_matches(name, list(tests), n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else f" (tests: {', '.join(tests)})"
+        raise (where / "test").error(f"no test named '{name}' in tests{hint}")
+    return tests[name]
+
+
+def _monitors(test: dict, model, criteria: list) -> tuple[dict, dict]:
+    """A test's monitors (as written) and its kernel metric settings: the monitors' bands and delays, and
+    the threshold of its first per-stroke tracking criterion (whose first exceedance the kernel records)."""
+    where, profile = test["where"] / "monitors", test["profile"]
+    monitors = _mapping(test["monitors"] or {}, where, ("position_deviation", "pressure_band"))
+    settings = {}
+    if "position_deviation" in monitors:
+        m = _mapping(monitors["position_deviation"], where / "position_deviation", ("band", "delay_s"), ("band",))
+        band, per = _threshold(m["band"], where / "position_deviation" / "band", "x_m")
+        if not per:
+            raise (where / "position_deviation" / "band").error("give the band as 'N % stroke'")
+        if band <= 0:
+            raise (where / "position_deviation" / "band").error(f"must be > 0 % stroke, got {band * 100:g} %")
+        settings["position_alarm_band"] = band
+        settings["position_alarm_delay_s"] = _number(m.get("delay_s", 0.2), where / "position_deviation" / "delay_s",
+                                                     0.0, profile.duration_s)
+    if "pressure_band" in monitors:
+        m = _mapping(monitors["pressure_band"], where / "pressure_band", ("band_pa", "delay_s"), ("band_pa",))
+        settings["pressure_alarm_band_pa"] = _number(m["band_pa"], where / "pressure_band" / "band_pa", 0.0, 1e9,
+                                                     strict_low=True)
+        settings["pressure_alarm_delay_s"] = _number(m.get("delay_s", 0.2), where / "pressure_band" / "delay_s",
+                                                     0.0, profile.duration_s)
+    tracking = [c for c in criteria if c.metric == "tracking_error_max_m" and c.per_stroke]
+    if tracking:
+        settings["exceed_threshold"] = tracking[0].threshold
+    try:
+        model.metric_settings(profile, settings, f"{where.file}: {where.path}")
+    except InputError:
+        raise where.error(f"model {model.name} has no such monitors") from None
+    return monitors, settings
 
 
 def load_campaign(path: str | Path, samples: int | None = None, output: str | Path | None = None) -> Campaign:
@@ -324,7 +495,11 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         raise where.error("empty file")
     # A rare-event `sampling` mapping (sims/campaign/rare.py) has its own budget, sampling.max_variants.
     rare_spec = raw["sampling"] if isinstance(raw, dict) and isinstance(raw.get("sampling"), dict) else None
-    spec = _mapping(raw, where, TOP_KEYS, ("name", "model", "profile") + (("samples",) if rare_spec is None else ()))
+    spec = _mapping(raw, where, TOP_KEYS, ("name", "model"))
+    if "profile" not in spec and "tests" not in spec:
+        raise where.error("missing required key 'profile' (or 'tests', a test programme)")
+    if rare_spec is None and "samples" not in spec:
+        raise where.error("missing required key 'samples'")
     name = spec["name"]
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}", name):
         raise (where / "name").error("must be a word of letters, digits, '_', '-' or '.', starting with a letter or digit")
@@ -350,36 +525,33 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
     for k, v in _dict(spec.get("parameters"), where / "parameters").items():
         parameters[k] = _parameter_value(table, k, v, f"{where.file}: parameters.{k}")
 
-    prof_spec = spec["profile"]
-    if isinstance(prof_spec, str):
-        prof_name, prof_settings = prof_spec, {}
+    if "tests" in spec and "profile" in spec:
+        raise (where / "tests").error("give either profile (one test) or tests (a test programme), not both")
+    if "tests" in spec:
+        for key in ("duration", "solver", "monitors"):
+            if key in spec:
+                raise (where / key).error(f"a test programme sets {key} per test (tests[i].{key}), not for the campaign")
+        tests_spec = spec["tests"]
+        if not isinstance(tests_spec, list):
+            raise (where / "tests").error(f"must be a list of tests (- {{name: ..., profile: ...}}), got {type_name(tests_spec)}")
+        if not tests_spec:
+            raise (where / "tests").error("must list at least one test")
+        tests = []
+        for i, tspec in enumerate(tests_spec):
+            w = where / "tests" / i
+            tspec = _mapping(tspec, w, TEST_KEYS, ("name", "profile"))
+            tname = tspec["name"]
+            if not isinstance(tname, str) or not re.fullmatch(r"[a-z][a-z0-9_]{0,39}", tname):
+                raise (w / "name").error("must be a lower-case word (letters, digits, '_'; starting with a letter)")
+            if tname in (t["name"] for t in tests):
+                raise (w / "name").error(f"duplicate test name '{tname}'")
+            tests.append(dict(_test_run(tspec, w, model), name=tname, where=w, monitors=tspec.get("monitors")))
     else:
-        prof_spec = _mapping(prof_spec, where / "profile", ("name", "settings"), ("name",))
-        prof_name, prof_settings = prof_spec["name"], _dict(prof_spec.get("settings"), where / "profile" / "settings")
-        if not isinstance(prof_name, str):
-            raise (where / "profile" / "name").error(f"must be text, got {type_name(prof_name)}")
-        for key, value in prof_settings.items():
-            _number(value, where / "profile" / "settings" / key)
-    profile_names = model.profiles.PROFILE_NAMES
-    if prof_name not in profile_names:
-        close = difflib.get_close_matches(str(prof_name), profile_names, n=1)
-        hint = f" (did you mean '{close[0]}'?)" if close else f" (valid: {', '.join(profile_names)})"
-        raise (where / "profile").error(f"unknown profile '{prof_name}'{hint}")
-    duration = _number(spec["duration"], where / "duration", 0.0, 3600.0, strict_low=True) if "duration" in spec else None
-    profile = model.profiles.build_profile(prof_name, prof_settings, duration, where=f"{where.file}: profile")
-    solver_spec = _mapping(spec.get("solver") or {}, where / "solver", SOLVER_KEYS)
-    solver_where = where / "solver"
-    if "dt" in solver_spec and ("rtol" in solver_spec or "atol" in solver_spec):
-        raise solver_where.error("give either a fixed step (dt) or tolerances (rtol/atol), not both")
-    if not model.error_control and ("rtol" in solver_spec or "atol" in solver_spec):
-        raise solver_where.error(f"model {model.name} runs a fixed step only (give solver.dt or nothing)")
-    if "dt" in solver_spec or not model.error_control:
-        own_dt = getattr(profile, "default_dt", None)
-        default_dt = own_dt(model.default_dt_s) if own_dt else model.default_dt_s
-        solver = Solver(fixed_dt_s=_number(solver_spec.get("dt", default_dt), solver_where / "dt", 0.0, 0.01, strict_low=True))
-    else:
-        solver = Solver(rtol=_number(solver_spec.get("rtol", DEFAULT_RTOL), solver_where / "rtol", 1e-12, 0.1),
-                        atol=_number(solver_spec.get("atol", DEFAULT_ATOL), solver_where / "atol", 0.0, strict_low=True))
+        tests = [dict(_test_run(spec, where, model), name="", where=where, monitors=spec.get("monitors"))]
+    programme = bool(tests[0]["name"])
+    by_name = {t["name"]: t for t in tests}
+    shortest = min(tests, key=lambda t: t["profile"].duration_s)
+    onset_span = f"every test (the shortest, {shortest['name']})" if programme else "the test"
 
     if rare_spec is not None and "samples" in spec:
         raise (where / "samples").error("a rare-event campaign's budget is sampling.max_variants; remove samples")
@@ -436,7 +608,7 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         low, high = sev.support(0.0)
         if not (low >= 0.0 and high <= 1.0):  # also catches NaN
             raise (w / "severity").error(f"severity must lie within [0, 1], the distribution gives [{low:.4g}, {high:.4g}]")
-        onset = _onset(fspec.get("onset", "at_start"), w / "onset", profile.duration_s)
+        onset = _onset(fspec.get("onset", "at_start"), w / "onset", shortest["profile"].duration_s, onset_span)
         options = []
         for option in option_names:  # (not `name`: the campaign's name is read into that variable)
             value = fspec.get(option, False)
@@ -461,8 +633,10 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
     units = {m[0]: m[1] for m in model.metrics}
     for i, cspec in enumerate(criteria_spec):
         w = where / "criteria" / i
-        cspec = _mapping(cspec, w, ("name", "metric", "op", "threshold", "abs", "effect", "severity"),
-                         ("name", "metric", "threshold", "effect"))
+        cspec = _mapping(cspec, w, CRITERION_KEYS + (("test",) if programme else ()),
+                         ("name", "metric", "threshold", "effect") + (("test",) if programme else ()))
+        test = _criterion_test(cspec, w, by_name) if programme else tests[0]
+        profile, prof_name = test["profile"], test["prof_name"]
         cname = cspec["name"]
         if not isinstance(cname, str) or not re.fullmatch(r"[a-z0-9_]+", cname):
             raise (w / "name").error("must be lower-case letters, digits and '_'")
@@ -479,7 +653,8 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
             raise (w / "metric").error(f"unknown metric '{metric}'{hint}")
         why_not = model.metric_applicable(metric, profile)
         if why_not:
-            raise (w / "metric").error(f"{metric} is not defined for profile {prof_name} ({why_not})")
+            of_test = f" of test {test['name']}" if programme else ""
+            raise (w / "metric").error(f"{metric} is not defined for profile {prof_name}{of_test} ({why_not})")
         op = cspec.get("op", ">")
         if not isinstance(op, str) or op not in OPERATORS:
             raise (w / "op").error(f"must be one of {', '.join(OPERATORS)}, got {op!r}")
@@ -495,33 +670,12 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         if not isinstance(absolute, bool):
             raise (w / "abs").error("must be true or false")
         rule = f"{'|' + metric + '|' if absolute else metric} {op} {cspec['threshold']}"
-        criteria.append(Criterion(cname, metric, op, thr, per_stroke, absolute, cspec["effect"].strip(), sev, rule))
+        criteria.append(Criterion(cname, metric, op, thr, per_stroke, absolute, cspec["effect"].strip(), sev, rule,
+                                  test["name"]))
 
-    monitors = _mapping(spec.get("monitors") or {}, where / "monitors", ("position_deviation", "pressure_band"))
-    settings = {}
-    if "position_deviation" in monitors:
-        m = _mapping(monitors["position_deviation"], where / "monitors" / "position_deviation", ("band", "delay_s"), ("band",))
-        band, per = _threshold(m["band"], where / "monitors" / "position_deviation" / "band", "x_m")
-        if not per:
-            raise (where / "monitors" / "position_deviation" / "band").error("give the band as 'N % stroke'")
-        if band <= 0:
-            raise (where / "monitors" / "position_deviation" / "band").error(f"must be > 0 % stroke, got {band * 100:g} %")
-        settings["position_alarm_band"] = band
-        settings["position_alarm_delay_s"] = _number(m.get("delay_s", 0.2), where / "monitors" / "position_deviation" / "delay_s",
-                                                     0.0, profile.duration_s)
-    if "pressure_band" in monitors:
-        m = _mapping(monitors["pressure_band"], where / "monitors" / "pressure_band", ("band_pa", "delay_s"), ("band_pa",))
-        settings["pressure_alarm_band_pa"] = _number(m["band_pa"], where / "monitors" / "pressure_band" / "band_pa", 0.0, 1e9,
-                                                     strict_low=True)
-        settings["pressure_alarm_delay_s"] = _number(m.get("delay_s", 0.2), where / "monitors" / "pressure_band" / "delay_s",
-                                                     0.0, profile.duration_s)
-    tracking = [c for c in criteria if c.metric == "tracking_error_max_m" and c.per_stroke]
-    if tracking:
-        settings["exceed_threshold"] = tracking[0].threshold
-    try:
-        model.metric_settings(profile, settings, f"{where.file}: monitors")
-    except InputError:
-        raise (where / "monitors").error(f"model {model.name} has no such monitors") from None
+    bench_tests = [BenchTest(t["name"], t["prof_name"], t["prof_settings"], t["profile"].duration_s, t["solver"],
+                             *_monitors(t, model, [c for c in criteria if c.test == t["name"]]))
+                   for t in tests]
 
     fmea = _mapping(spec.get("fmea") or {}, where / "fmea", FMEA_KEYS)
     if "mission_time_h" in fmea:
@@ -532,14 +686,16 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
 
     out = Path(output) if output is not None else Path(spec.get("output", f"results/{name}"))
     if rare_spec is not None:
+        if programme:
+            raise (where / "sampling").error("rare-event sampling runs a single-profile campaign (profile:), "
+                                             "not a test programme (tests:)")
         from .rare import parse_rare_sampling
         rare = parse_rare_sampling(rare_spec, where / "sampling", criteria, model, tolerances, faults,
                                    budget_override=samples)
         sampling, n = rare.method, rare.max_variants
     else:
         rare = None
-    return Campaign(file=str(path), text=text, name=name, model=model.name, parameters=parameters, profile=prof_name,
-                    profile_settings=prof_settings, duration_s=profile.duration_s, solver=solver, samples=int(n), seed=seed,
-                    sampling=sampling, chunk_size=chunk, tolerances=tolerances, faults=faults, criteria=criteria,
-                    monitors=monitors, output=out, description=str(spec.get("description", "")), metric_settings=settings,
-                    fmea=dict(fmea), rare=rare)
+    return Campaign(file=str(path), text=text, name=name, model=model.name, parameters=parameters, tests=bench_tests,
+                    samples=int(n), seed=seed, sampling=sampling, chunk_size=chunk, tolerances=tolerances, faults=faults,
+                    criteria=criteria, output=out, description=str(spec.get("description", "")), fmea=dict(fmea),
+                    rare=rare)
