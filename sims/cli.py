@@ -199,7 +199,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_summary(args) -> int:
-    from .results import load, summary_table
+    from .results import criterion_tests, load, programme_tests, summary_table
     frame = load(args.folder)
     if "rare" in frame.attrs["manifest"]:  # subset simulation / importance sampling: weighted variants
         from .campaign.rare import print_summary
@@ -212,14 +212,20 @@ def cmd_summary(args) -> int:
     if frame.attrs.get("unlisted_chunks"):
         print(f"# {len(frame.attrs['unlisted_chunks'])} finished chunk file(s) not yet in the manifest (a run stopped before "
               f"its manifest update): rerun `sims run` on this folder to adopt them")
+    tests = programme_tests(frame)
+    if tests:
+        print("# tests: " + ", ".join(f"{t['name']} ({t['profile']}, {t['duration_s']:g} s)" for t in tests)
+              + "; every variant runs all of them")
     nf = int((frame["status"] != "ok").sum())
     if nf:
         print(f"# {nf} variants failed numerically and are excluded from the probabilities below")
+    of_test = criterion_tests(frame)
     print(f"{'group':<24} {'criterion':<22} {'variants':>9} {'failures':>9} {'P(fail)':>9}   95 % Wilson interval")
     for r in table.itertuples():
         p = "n/a" if r.variants == 0 else f"{r.probability:.4f}"
         ci = "not exercised" if r.variants == 0 else f"[{r.ci_low:.4f}, {r.ci_high:.4f}]"
-        print(f"{r.group:<24} {r.criterion:<22} {r.variants:>9,} {r.failures:>9,} {p:>9}   {ci}")
+        label = f"{r.criterion} ({of_test[r.criterion]})" if of_test.get(r.criterion) else r.criterion
+        print(f"{r.group:<24} {label:<22} {r.variants:>9,} {r.failures:>9,} {p:>9}   {ci}")
     return 0
 
 

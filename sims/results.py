@@ -1,5 +1,8 @@
 """Reading campaign results: ``load`` (pandas, with pyarrow filter pushdown) and ``summary``.
 
+A test programme's results are the same one row per variant, its per-test metrics in columns
+``metric_<test>.<metric>`` (docs/results.md); ``programme_tests`` lists its tests.
+
 ``pandas.read_parquet(folder)`` works on a results folder too (only chunk
 files are Parquet there: ``sims run`` and ``load`` refuse a folder holding any
 other); ``load`` additionally verifies and reads only the chunks the manifest
@@ -170,3 +173,27 @@ def summary_table(frame: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame
 
 def campaign_of(frame: pd.DataFrame) -> dict:
     return load_yaml(frame.attrs.get("campaign_yaml") or "{}", "campaign_yaml metadata") or {}
+
+
+def programme_tests(frame: pd.DataFrame) -> list[dict]:
+    """The tests of a test programme's results, in order: name, profile, duration_s (from the campaign in
+    the results' metadata; the file was validated when it ran). [] for a single-profile campaign."""
+    from .models import get_model
+    spec = campaign_of(frame)
+    if not isinstance(spec, dict) or not spec.get("tests"):
+        return []
+    profiles = get_model(spec["model"]).profiles
+    out = []
+    for test in spec["tests"]:
+        prof = test["profile"]
+        name, settings = (prof, {}) if isinstance(prof, str) else (prof["name"], prof.get("settings") or {})
+        out.append({"name": test["name"], "profile": name,
+                    "duration_s": profiles.build_profile(name, settings, test.get("duration")).duration_s})
+    return out
+
+
+def criterion_tests(frame: pd.DataFrame) -> dict:
+    """Criterion name -> the programme test it judges ("" in a single-profile campaign)."""
+    spec = campaign_of(frame)
+    criteria = spec.get("criteria") if isinstance(spec, dict) else None
+    return {c["name"]: c.get("test", "") for c in criteria or [] if isinstance(c, dict) and "name" in c}
