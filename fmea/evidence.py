@@ -7,6 +7,10 @@ Attribution with several faults per variant: the evidence for P(effect | fault) 
 *single-fault* variants (only that family present); when a family has none, all variants with
 the fault present are used and the basis says so. Numerically failed variants are never
 counted as passes or failures; they are reported apart.
+
+A test programme's results (``tests:``, docs/campaigns.md) read the same: each ``fail_<criterion>``
+already judges its own test's metric, and the alarm and tracking-exceedance columns read here are
+on the programme's time line (its tests back to back), so alarms and violations compare on one clock.
 """
 from __future__ import annotations
 

@@ -1,5 +1,8 @@
 """`sims run`: a campaign in chunks, each chunk one atomically written Parquet file, resumable.
 
+A chunk runs every test of the campaign (one, or a programme's ``tests:``) on the same sampled
+variants and writes one row per variant (``evaluate_variants``).
+
 Folder layout (``results/<name>/``)::
 
     _manifest.json         campaign identity (hash), code version, chunks done (atomic rewrite)

@@ -4,6 +4,7 @@
   whatever the chunk size, the chunk order or the number of workers;
 - ``sobol``: scrambled Sobol' points (scipy.stats.qmc), variant i is point i (``fast_forward``);
 - ``lhs``: Latin hypercube over all ``samples`` variants (the design needs all of them), variant i is row i.
+A test programme's tests add no dimension: a variant's draws are the same whatever tests it runs.
 Uniforms are clipped to [1e-9, 1 - 1e-9], the quantiles at which the schema checked each distribution
 against its parameter's allowed range.
 """

@@ -4,6 +4,10 @@ A complete example is in README.md ("Campaign files"); the shipped campaigns
 are in campaigns/. All keys are checked: unknown keys are errors (with the
 closest valid name suggested), so a typo can never silently fall back to a
 default.
+
+A campaign runs one ``profile:`` or a test programme (``tests:``, each a profile with its own
+duration, solver and monitors; criteria then name their ``test:``): both become ``Campaign.tests``,
+a list of ``BenchTest`` (docs/campaigns.md, "Test programmes").
 """
 from __future__ import annotations
 
