@@ -169,7 +169,7 @@ sampling: random
 chunk_size: {chunk}
 tolerances:
   supply_pressure_pa: {{dist: normal, sd: 0.03, relative: true}}
-  entrained_air_fraction: {{dist: lognormal, sigma: 0.5, relative: true}}
+  entrained_air_fraction: {{dist: lognormal, sigma: 0.3, relative: true}}
   friction_coulomb_rod_n: {{dist: uniform, low: -0.3, high: 0.3, relative: true}}
 faults:
   contamination_friction: {{probability: 0.3, severity: {{dist: uniform, low: 0.0, high: 1.0}}}}

@@ -11,7 +11,7 @@ sampling: random
 chunk_size: 8192
 tolerances:
   supply_pressure_pa: {dist: normal, sd: 0.03, relative: true}
-  entrained_air_fraction: {dist: lognormal, sigma: 0.5, relative: true}
+  entrained_air_fraction: {dist: lognormal, sigma: 0.3, relative: true}
   friction_coulomb_rod_n: {dist: uniform, low: -0.3, high: 0.3, relative: true}
   spool_port_width_m: {dist: uniform, low: -0.1, high: 0.1, relative: true}
   guide_mass_kg: {dist: triangular, low: -0.1, mode: 0.0, high: 0.1, relative: true}

@@ -10,7 +10,7 @@ sampling: sobol
 chunk_size: 2048
 tolerances:
   supply_pressure_pa: {dist: truncnormal, sd: 0.04, low: -0.1, high: 0.1, relative: true}
-  entrained_air_fraction: {dist: lognormal, sigma: 0.5, relative: true}
+  entrained_air_fraction: {dist: lognormal, sigma: 0.3, relative: true}
   spool_spring_rate_n_m: {dist: normal, sd: 0.03, relative: true}
   spool_port_width_m: {dist: uniform, low: -0.1, high: 0.1, relative: true}
   ih_time_constant_s: {dist: triangular, low: -0.3, mode: 0.0, high: 0.5, relative: true}

@@ -10,7 +10,7 @@ chunk_size: 100
 tolerances:
   supply_pressure_pa: {dist: normal, sd: 0.03, relative: true}
   friction_coulomb_rod_n: {dist: uniform, low: -0.3, high: 0.3, relative: true}
-  entrained_air_fraction: {dist: lognormal, sigma: 0.5, relative: true}
+  entrained_air_fraction: {dist: lognormal, sigma: 0.3, relative: true}
   guide_mass_kg: {dist: triangular, low: -0.1, mode: 0.0, high: 0.1, relative: true}
 faults:
   contamination_friction: {probability: 0.25, severity: {dist: uniform, low: 0.0, high: 1.0}, onset: at_start, occurrence_per_hour: 2.0e-5}

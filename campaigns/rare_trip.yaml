@@ -14,7 +14,7 @@ tolerances:
   friction_coulomb_rod_n: {dist: lognormal, sigma: 0.3, relative: true}
   guide_mass_kg: {dist: normal, sd: 0.05, relative: true}
   trip_dump_area_m2: {dist: normal, sd: 0.1, relative: true}
-  entrained_air_fraction: {dist: lognormal, sigma: 0.5, relative: true}
+  entrained_air_fraction: {dist: lognormal, sigma: 0.3, relative: true}
 faults:
   spring_loss: {probability: 0.002, severity: {dist: uniform, low: 0.0, high: 1.0}, onset: at_start}
   contamination_friction: {probability: 0.002, severity: {dist: uniform, low: 0.0, high: 1.0}, onset: at_start}

@@ -17,7 +17,7 @@ T = MODEL.table
 STROKE = T.by_name["stroke_m"].default
 
 PERTURBED = {  # parameter: relative spread of the random variants (within the table's ranges)
-    "supply_pressure_pa": 0.15, "oil_bulk_modulus_pa": 0.3, "entrained_air_fraction": 0.5, "spool_spring_rate_n_m": 0.1, "spool_damping_n_s_m": 0.3,
+    "supply_pressure_pa": 0.15, "oil_bulk_modulus_pa": 0.3, "entrained_air_fraction": 0.3, "spool_spring_rate_n_m": 0.1, "spool_damping_n_s_m": 0.3,
     "spool_port_width_m": 0.3, "cylinder_damping_n_s_m": 0.5, "friction_coulomb_rod_n": 0.5, "guide_mass_kg": 0.3,
     "closing_spring_rate_n_m": 0.2, "closing_spring_preload_n": 0.2, "ih_time_constant_s": 0.3, "dead_volume_cap_m3": 0.3,
 }

@@ -86,7 +86,7 @@ def elastoplastic_bristle_rate(
     alpha = 0                          if sgn z != sgn v (unloading is elastic),
           = S((r - beta) / (1 - beta)) otherwise, r = sigma0 |z| / g(v) = |z / z_ss(v)|,
 
-    with S the cubic smoothstep (0 below, 1 above, C1) in place of the paper's half sine (same end values,
+    with S the quintic smoothstep (0 below, 1 above, C2) in place of the paper's half sine (same end values,
     zero end slopes, no ``sin`` in the lane loop) and beta = ``elastic_fraction`` (0 <= beta < 1): the part
     of the steady deflection that is purely elastic. Dupont's break-away displacement z_ba is a constant
     that must stay below |z_ss(v)| for every v, i.e. below Fc / sigma0; here it is z_ba(v) = beta |z_ss(v)|,
@@ -97,8 +97,8 @@ def elastoplastic_bristle_rate(
     The one regularisation: |v| [sgn z = sgn v] = max(w, 0), w = v sgn z, the plastic flow's velocity
     factor, has a kink at v = 0 where a part comes to rest in the plastic band (every stop after sliding:
     r ~ 1 there). An implicit solver's Newton iteration stalls on it (Radau: 24,000 steps in 0.5 s of
-    rest). It is replaced by the C1 ramp R(w) = w^2 (2 eps - w) / eps^2 below eps, w above (the cubic
-    with R = R' = 0 at 0 and R = eps, R' = 1 at eps), which is still exactly 0 at rest and when unloading
+    rest). It is replaced by the C2 ramp R(w) = eps P(w / eps), P(u) = u^3 (6 - 8 u + 3 u^2), below eps, w above
+    (the quintic with R = R' = R'' = 0 at 0 and R = eps, R' = 1, R'' = 0 at eps), which is still exactly 0 at rest and when unloading
     (no creep is added) and exact for |v| >= eps (the steady Stribeck curve is unchanged there; below eps
     the steady friction is g |v| / R(|v|) > g). eps = 1 / ``inv_loading_velocity`` [m/s]; the results do
     not depend on it (tests/test_friction.py divides it by 10).
