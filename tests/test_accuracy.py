@@ -63,11 +63,13 @@ def position_errors(model: str, profile_name: str, params: np.ndarray) -> np.nda
 
 
 # st_lp since issue 16's friction that sticks: NOT met at the default tolerance. Measured on the step
-# population (seed 7): 52 of 60 variants within 0.1 % of stroke, the worst 4.0 % and 5.5 % (contaminated
-# variants whose stick-slip takes another branch); the same variants at rtol = atol = 5e-8 agree with
-# Radau at 1e-10 within 0.07 %. Tightening st_lp's velocity scales fixed 3 of the 4 worst at 2-3x the steps
-# of healthy variants, not the worst. Left open in issue 13's note; the ramps and trip populations were not
-# measured (their Radau references on stick-slip take minutes each), so they are not run either.
+# population (seed 7, against the kernel at rtol = atol = 5e-9): 52 of 60 variants within 0.1 % of stroke at
+# 5e-6, the worst 5.5 % (contaminated variants that stick-slip: the spool's break-away comes out of a slow
+# creep through the plastic band, a saddle-node passage, and its time shifts by ms, so a hunting cycle's
+# phase moves); 0.95 at 1e-6 and 5e-7, 0.97 at 2e-7, 1.00 at 5e-8 (worst 0.03 %) at 4.2x the steps. Radau at
+# 1e-8 is not a converged reference there either (it agrees with the 5e-6 kernel; at 1e-10 with the 5e-8
+# one). The ramps and trip populations were not measured. The metrics are closer: see
+# test_stick_slip_metrics_at_the_default_tolerance and test_stick_slip_branch_converges below.
 STICK_SLIP_NOT_MET = pytest.mark.xfail(run=False, reason="issue 16 stick-slip: 52/60 within 0.1 % at the default "
                                        "tolerance on the step (worst 5.5 %); rtol 5e-8 needed (see comment)")
 POPULATIONS = [pytest.param("st_lp", "step", 60, marks=STICK_SLIP_NOT_MET),
@@ -245,3 +247,36 @@ def test_limit_cycle_reversals_do_not_depend_on_the_step():
         counts.append(r.metrics.limit_cycle_reversals[0])
     assert counts[0] > 3  # the case hunts (the shipped criterion's threshold)
     assert len(set(counts)) == 1, counts
+
+
+STICK_SLIP_WORST = (21, 26)  # the step population's (seed 7) two worst variants at the default tolerance: 4.0 and 5.5 %
+
+
+def test_stick_slip_branch_converges():
+    """The stick-slip variants have one converged answer: the kernel at rtol 5e-8 and Radau at 1e-10 (an
+    independent integrator on the same rhs) agree within 0.1 % of stroke at every sample, where the default
+    tolerance is 4-5.5 % away (the measured figures of the comment above)."""
+    spec = get_model("st_lp")
+    duration = spec.profiles.build_profile("step").duration_s
+    params = faulted_population("st_lp", 60, duration, seed=7)[:, list(STICK_SLIP_WORST)]
+    tight = simulate("st_lp", "step", params=params, record=(0, 1), rtol=5e-8, atol=5e-8)
+    for i in range(2):
+        trace = tight.traces[i]
+        ref, info = spec.solve_reference(spec, params[:, i], tight.profile, trace.time_s.to_numpy(), method="Radau",
+                                         rtol=1e-10, atol_scale=1e-11)
+        assert info["success"]
+        assert np.max(np.abs(trace.position_m.to_numpy() - ref[:, 0])) < 1e-3 * spec.table.by_name["stroke_m"].default
+
+
+def test_stick_slip_metrics_at_the_default_tolerance():
+    """What the default tolerance does give on the faulted step population: the tracking-error metric of every
+    variant within 0.1 % of stroke of the converged one (kernel at 5e-8, checked against Radau above); the
+    steady-state error of the hunting variants is not (measured: 4 of 60 beyond, up to 2.3 %)."""
+    spec = get_model("st_lp")
+    duration = spec.profiles.build_profile("step").duration_s
+    params = faulted_population("st_lp", 60, duration, seed=7)
+    default = simulate("st_lp", "step", params=params).metrics
+    tight = simulate("st_lp", "step", params=params, rtol=5e-8, atol=5e-8).metrics
+    stroke = spec.table.by_name["stroke_m"].default
+    diff = np.abs(default.tracking_error_max_m - tight.tracking_error_max_m)
+    assert diff.max() < 1e-3 * stroke

@@ -115,7 +115,7 @@ def elastoplastic_bristle_rate(
     ratio = phi * abs(bristle_m)                        # r = |z / z_ss|
     inv_plastic_span = 1.0 / (1.0 - elastic_fraction)
     q = min(max((ratio - elastic_fraction) * inv_plastic_span, 0.0), 1.0)
-    # Quintic smoothstep S = q^3 (10 - 15 q + 6 q^2): C2 (a C1 cubic costs rejected steps of a third-order
+    # Quintic smoothstep S = q^3 (10 - 15 q + 6 q^2): C2 (a C1 cubic costs more rejected steps of a third-order
     # method at every stick-slip transition).
     s_q = q * q * q * (10.0 + q * (-15.0 + 6.0 * q))
     ds_dr = 30.0 * q * q * (1.0 - q) * (1.0 - q) * inv_plastic_span
@@ -248,7 +248,7 @@ BRISTLE_DAMPING_RATIO = Row("friction_bristle_damping_ratio", "1",
 ELASTIC_FRACTION = Row("friction_elastic_fraction", "1",
                        "part of the steady bristle deflection that is purely elastic (Dupont's z_ba / |z_ss|), < 1")
 LOADING_VELOCITY = Row("friction_loading_velocity_m_s", "m/s",
-                       "C1 rounding of the plastic flow's start at v = 0 (no creep at rest); results independent of it",
+                       "C2 rounding of the plastic flow's start at v = 0 (no creep at rest); results independent of it",
                        "numerics")
 CONTAMINATION_BREAKAWAY_FACTOR = Row("contamination_breakaway_factor", "1",
                                      "break-away (static) friction multiplier at contamination severity 1", "fault")
