@@ -94,7 +94,8 @@ def violation_time(frame: pd.DataFrame, criterion, tracking_exceed: bool, durati
     (``metric_tracking_exceed_time_s``); that is the violation time of the tracking criterion
     whose threshold the kernel monitored (``tracking_exceed``). Every other criterion is judged
     on a whole-test metric (max, steady-state error, reversal count), so it is violated at the
-    end of the test.
+    end of the test it judges: ``duration_s`` is that end (in a programme, on the programme's clock,
+    worksheet.Context.criterion_end_s).
     """
     if tracking_exceed:
         t = frame["metric_tracking_exceed_time_s"].to_numpy(dtype=float)

@@ -61,6 +61,10 @@ class Context:
     detection: RatingTable
     ap: ActionPriorityTable
     mode_text: dict = field(default_factory=dict)  # family -> model's description
+    # criterion -> when a whole-test criterion counts as violated: the end of the test it judges, on the
+    # programme's clock (tests back to back, sims.campaign.schema.Campaign.test_start_s); a single-profile
+    # campaign: its duration. An alarm raised in a later test of a programme must not detect it.
+    criterion_end_s: dict = field(default_factory=dict)
 
 
 def context_from_campaign(c, occurrence: RatingTable, detection: RatingTable, ap: ActionPriorityTable) -> Context:
@@ -77,7 +81,10 @@ def context_from_campaign(c, occurrence: RatingTable, detection: RatingTable, ap
     tracking = next((x.name for x in c.criteria if x.metric == "tracking_error_max_m" and x.per_stroke
                      and exceed is not None and x.threshold == exceed), None)
     mode_text = dict(get_model(c.model).fault_effects)
-    return Context(item=str(c.fmea.get("item", c.name)), function=str(c.fmea.get("function", c.description or "")),
+    starts = c.test_start_s
+    length = {t.name: t.duration_s for t in c.tests}
+    ends = {x.name: (starts[x.test] + length[x.test] if x.test else c.duration_s) for x in c.criteria}
+    return Context(criterion_end_s=ends, item=str(c.fmea.get("item", c.name)), function=str(c.fmea.get("function", c.description or "")),
                    mission_time_h=c.fmea.get("mission_time_h"), duration_s=c.duration_s, criteria=list(c.criteria),
                    faults=dict(c.faults), monitors=monitors, monitor_text=" + ".join(parts) or "none declared",
                    tracking_criterion=tracking, occurrence=occurrence, detection=detection, ap=ap, mode_text=mode_text)
@@ -142,7 +149,7 @@ def _violation_times(frame: pd.DataFrame, ctx: Context, names: list[str]) -> np.
     """Per variant, the earliest violation time among the criteria in ``names`` that it violates."""
     t = np.full(len(frame), np.inf)
     for name in names:
-        vt = ev.violation_time(frame, name, name == ctx.tracking_criterion, ctx.duration_s)
+        vt = ev.violation_time(frame, name, name == ctx.tracking_criterion, ctx.criterion_end_s.get(name, ctx.duration_s))
         t = np.where(ev.violated(frame, name), np.minimum(t, vt), t)
     return t
 

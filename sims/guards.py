@@ -94,11 +94,16 @@ def campaign_estimate(c) -> Estimate:
     from .campaign.sampling import dimensions
     from .models import get_model
     spec = c.spec
-    steps = solver_steps(c.solver, c.duration_s)
-    n_cols = 1 + len(c.tolerances) + 3 * len(c.faults) + len(spec.metric_names) + 3 + len(c.criteria) + 2  # 3: solver_*
+    # A programme runs every test on every variant: steps add up, and each test writes its metrics, its 3
+    # solver_* columns and (a programme) its status_<test> column (sims.campaign.run).
+    n_tests = len(c.tests)
+    steps = sum(solver_steps(t.solver, t.duration_s) for t in c.tests)
+    per_test_cols = len(spec.metric_names) + 3 + (1 if c.is_programme else 0)
+    n_cols = 1 + len(c.tolerances) + 3 * len(c.faults) + n_tests * per_test_cols + len(c.criteria) + 2
     per_variant = 8.0 * (2 * len(spec.table) + len(spec.metric_names) + CHUNK_COPIES * n_cols)
     chunk = min(c.chunk_size, c.samples)
-    memory = chunk * per_variant + (8.0 * GRID_ARRAYS * (steps + 1) if c.solver.fixed_dt_s else 0.0)
+    grid = max((solver_steps(t.solver, t.duration_s) + 1 for t in c.tests if t.solver.fixed_dt_s), default=0.0)
+    memory = chunk * per_variant + 8.0 * GRID_ARRAYS * grid  # the fixed-step grid of one test at a time
     if c.sampling == "lhs":
         memory += 8.0 * c.samples * len(dimensions(c))
     disk = 8.0 * c.samples * n_cols + c.n_chunks * (CHUNK_OVERHEAD_BYTES + len(c.text))

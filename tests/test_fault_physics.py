@@ -130,6 +130,20 @@ def test_leakage_droop_of_the_proportional_servo():
     assert droop == pytest.approx(droop_by_hand, rel=0.10)
 
 
+def test_ih_zero_drift_moves_the_valve_by_the_pilot_force_over_the_feedback_spring():
+    """Decalibration of the I/H alone (LVDT and span rows zeroed): the zero drift dp raises the pilot force by
+    dp A, and the mechanical feedback balances it with K r dy (seed 000 eq. 1 at rest), so the valve moves by
+    dy = dp A / (K r) = 5.0 mm at the 30 kPa drift, within the spool's friction band +-Fs / (K r) = 0.24 mm."""
+    ih_only = {"decal_lvdt_offset_m": 0.0, "decal_ih_span_fraction": 0.0}
+    healthy = sims.simulate("st_lp", "hold", overrides=ih_only).metrics.iloc[0]
+    drifted = sims.simulate("st_lp", "hold", overrides={**ih_only, "fault_decalibration_severity": 1.0}).metrics.iloc[0]
+    k, r = P["spool_spring_rate_n_m"], P["feedback_ratio"]
+    by_hand = P["decal_ih_zero_pa"] * P["spool_pilot_area_m2"] / (k * r)
+    band = P["friction_breakaway_spool_n"] / (k * r)
+    assert drifted.final_position_m - healthy.final_position_m == pytest.approx(by_hand, abs=2.0 * band)
+    assert drifted.final_measured_position_m - drifted.final_position_m == pytest.approx(0.0, abs=1e-12)
+
+
 # --- friction that sticks (elasto-plastic, sims.components.friction) -------------------------------------
 K_SPOOL = P["spool_spring_rate_n_m"]
 RATIO = P["feedback_ratio"]
@@ -247,6 +261,7 @@ SIGNATURE_RUNS = {  # every signature test's run: profile, overrides
     "oil_loss": ("oil_loss", {"fault_spring_loss_severity": 1.0}),
     "trip_dump_failure": ("trip", {"fault_trip_dump_failure_severity": 1.0}),
     "ih_nozzle_fouling": ("step", {"fault_ih_nozzle_fouling_severity": 1.0}),
+    "ih_zero_drift": ("hold", {"fault_decalibration_severity": 1.0, "decal_lvdt_offset_m": 0.0, "decal_ih_span_fraction": 0.0}),
     "air_entrainment": ("trip", {"fault_air_entrainment_severity": 1.0}),
 }
 

@@ -305,3 +305,23 @@ def test_test_key_in_a_single_profile_campaign_is_refused(tmp_path, capsys):
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and f"{path}: criteria[0].test: unknown key" in err, err
+
+
+def test_an_alarm_in_a_later_test_does_not_detect_a_criterion_of_an_earlier_one():
+    """The FMEA's detection (an alarm counts if raised before or when the criterion is violated) on a
+    programme: a whole-test criterion is violated at the end of its own test on the programme clock. For
+    programme_demo by hand: ramps 20 s (consecutive_ramps), step 1 + 3 = 4 s, trip 1 + 1.5 s (the trip
+    segment takes no time: the dump opens over the first 50 ms of the hold after it), so the ramps
+    criteria end at 20 s, slow_step at 24 s, slow_trip at 26.5 s; an alarm at 21 s (in the step
+    test) does not detect `offset` (ramps) and does detect `slow_step`."""
+    from fmea import evidence as ev
+    from fmea.worksheet import context_from_campaign
+    c = load_campaign("campaigns/programme_demo.yaml")
+    ctx = context_from_campaign(c, None, None, None)
+    assert ctx.criterion_end_s == pytest.approx({"tracking": 20.0, "offset": 20.0, "slow_step": 24.0, "slow_trip": 26.5})
+    alarm = np.array([21.0])
+    frame = pd.DataFrame({"metric_tracking_exceed_time_s": [np.nan]})
+    offset_at = ev.violation_time(frame, "offset", False, ctx.criterion_end_s["offset"])
+    step_at = ev.violation_time(frame, "slow_step", False, ctx.criterion_end_s["slow_step"])
+    assert not ev.detected(alarm, offset_at)[0]
+    assert ev.detected(alarm, step_at)[0]

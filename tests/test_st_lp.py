@@ -61,13 +61,15 @@ def mixture_bulk_modulus(p_gauge, air, p_atm=101325.0, beta_oil=1.6e9):
     return (v_l + v_g) / (v_l / beta_oil + v_g / (p_gauge + p_atm))
 
 
-@pytest.mark.parametrize("air", [0.0, 0.01])
-def test_hydraulic_natural_frequency_matches_merritt(air):
+@pytest.mark.parametrize("air, air_fault", [(0.0, 0.0), (0.01, 0.0), (0.01, 1.0)])
+def test_hydraulic_natural_frequency_matches_merritt(air, air_fault):
     """Spool locked at centre, no friction, no load spring: w_h = sqrt((A1^2 beta1/V1 + A2^2 beta2/V2) / M)
     (Merritt sec. 6.3), beta_i the chamber's bulk modulus at its pressure: the air-free oil's without air,
-    the mixture's with 1 % free air (written from the volumes)."""
+    the mixture's with 1 % free air (written from the volumes), and the air_entrainment fault's signature:
+    at severity 1 the free air is 1 % + air_entrainment_fraction (9 %), and the frequency falls to the one
+    of that mixture."""
     p = {n: T.by_name[n].default for n in T.names}
-    overrides = {"entrained_air_fraction": air,
+    overrides = {"entrained_air_fraction": air, "fault_air_entrainment_severity": air_fault,
         "fault_spool_sticking_severity": 1.0, "fault_spool_sticking_jam": 1.0, "fault_spool_sticking_onset_s": 0.0,
         "spool_clearance_conductance_m3_s_pa": 0.0, "friction_coulomb_rod_n": 0.0, "friction_breakaway_rod_n": 0.0,
         "cylinder_damping_n_s_m": 0.0, "closing_spring_rate_n_m": 0.0,
@@ -92,8 +94,9 @@ def test_hydraulic_natural_frequency_matches_merritt(air):
     ratio = p["lever_valve_arm_m"] / p["lever_rod_arm_m"]
     mass = p["rod_mass_kg"] + p["lever_inertia_kg_m2"] / p["lever_rod_arm_m"] ** 2 + p["guide_mass_kg"] * ratio ** 2
     p1, p2 = trace.p1_pa.to_numpy()[sel].mean(), trace.p2_pa.to_numpy()[sel].mean()
-    beta1 = mixture_bulk_modulus(p1, air, beta_oil=p["oil_bulk_modulus_pa"])
-    beta2 = mixture_bulk_modulus(p2, air, beta_oil=p["oil_bulk_modulus_pa"])
+    air_total = air + air_fault * p["air_entrainment_fraction"]
+    beta1 = mixture_bulk_modulus(p1, air_total, beta_oil=p["oil_bulk_modulus_pa"])
+    beta2 = mixture_bulk_modulus(p2, air_total, beta_oil=p["oil_bulk_modulus_pa"])
     w_h = math.sqrt((beta1 * a1 ** 2 / v1 + beta2 * a2 ** 2 / v2) / mass)
     assert f_sim == pytest.approx(w_h / (2 * math.pi), rel=0.02)
 
