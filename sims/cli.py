@@ -249,8 +249,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--duration", type=float, help="test duration [s] (default: the profile's own)")
     p.add_argument("--sample-rate", type=float, default=2000.0, help="trace sample rate [Hz] (default 2000)")
-    p.add_argument("--rtol", type=float, help="relative tolerance of the error control (default 5e-6; sims.core.solver)")
-    p.add_argument("--atol", type=float, help="absolute tolerance, x each state's typical magnitude (default 5e-6)")
+    p.add_argument("--rtol", type=float, help="relative tolerance of the error control (default: the model's own, docs/models/MODEL.md; else 5e-6)")
+    p.add_argument("--atol", type=float, help="absolute tolerance, x each state's typical magnitude (default: as --rtol)")
     p.add_argument("--dt", type=float, help="a fixed integrator step [s] instead of error control (comparisons)")
     p.add_argument("--solver", choices=("kernel", "reference"), default="kernel",
                    help="kernel: the vectorised core; reference: scipy solve_ivp Radau at rtol 1e-9 on the same rhs")

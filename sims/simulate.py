@@ -46,7 +46,7 @@ def run_kernel(model_name: str, params: np.ndarray, profile, solver, settings: n
 
 def make_solver(spec, profile, rtol: float | None = None, atol: float | None = None, dt_s: float | None = None) -> Solver:
     """The solver of a run: a fixed step if ``dt_s`` is given (or the model has no error control), else
-    error control at rtol/atol (defaults: sims.core.solver)."""
+    error control at rtol/atol (defaults: the model's, else sims.core.solver's)."""
     if dt_s is not None and (rtol is not None or atol is not None):
         raise InputError("solver: give either a fixed step (dt) or tolerances (rtol/atol), not both")
     if dt_s is not None:
@@ -56,7 +56,16 @@ def make_solver(spec, profile, rtol: float | None = None, atol: float | None = N
     if not spec.error_control:
         own = getattr(profile, "default_dt", None)
         return Solver(fixed_dt_s=own(spec.default_dt_s) if own else spec.default_dt_s)
-    return Solver(rtol=DEFAULT_RTOL if rtol is None else float(rtol), atol=DEFAULT_ATOL if atol is None else float(atol))
+    d_rtol, d_atol = default_tolerances(spec)
+    return Solver(rtol=d_rtol if rtol is None else float(rtol), atol=d_atol if atol is None else float(atol))
+
+
+def default_tolerances(spec) -> tuple[float, float]:
+    """(rtol, atol) of a run that gives none: the model's own default (ModelSpec.default_tolerance) or
+    sims.core.solver's."""
+    if spec.default_tolerance is not None:
+        return spec.default_tolerance, spec.default_tolerance
+    return DEFAULT_RTOL, DEFAULT_ATOL
 
 
 def simulate(model: str, profile="consecutive_ramps", n_variants: int = 1,

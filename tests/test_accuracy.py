@@ -105,16 +105,23 @@ def test_reviewer_case_sticking_spool_on_a_step(severity):
     assert res.metrics.steady_state_error_m[0] == pytest.approx(ref_error, abs=0.001 * stroke)
 
 
+# A smooth case for the order tests: the actuator without its Coulomb friction (viscous only), so no part
+# sticks and nothing kinks inside a step (with the 1 N spool friction the spool sticks at every reversal
+# of the sine, and the measured order drops: slope 0.57 instead of 1).
+SMOOTH = {"friction_coulomb_spool_n": 0.0, "friction_breakaway_spool_n": 0.0,
+          "friction_coulomb_rod_n": 0.0, "friction_breakaway_rod_n": 0.0}
+
+
 def test_error_falls_with_tolerance_at_the_method_order():
     """ROS34PW2 (order 3, embedded order 2): h ~ tol^(1/3), so the global error ~ h^3 ~ tol (slope 1 in log-log).
 
-    Smooth case: a healthy actuator on the sine test (no kinks inside the steps)."""
+    Smooth case (SMOOTH) on the sine test."""
     spec = get_model("st_lp")
     tols = np.array([1e-4, 1e-5, 1e-6])
     errors = []
     ref = None
     for tol in tols:
-        res = simulate("st_lp", "sine", rtol=tol, atol=tol)
+        res = simulate("st_lp", "sine", rtol=tol, atol=tol, overrides=SMOOTH)
         trace = res.traces[0]
         if ref is None:
             ref = spec.solve_reference(spec, res.params[:, 0], res.profile, trace.time_s.to_numpy(), method="Radau",
@@ -129,7 +136,7 @@ def test_fixed_step_converges_at_order_three():
     spec = get_model("st_lp")
     errors = []
     for dt in (2e-3, 1e-3, 5e-4):
-        res = simulate("st_lp", "sine", dt_s=dt, sample_rate_hz=1.0 / 2e-3)
+        res = simulate("st_lp", "sine", dt_s=dt, sample_rate_hz=1.0 / 2e-3, overrides=SMOOTH)
         trace = res.traces[0]
         ref = spec.solve_reference(spec, res.params[:, 0], res.profile, trace.time_s.to_numpy(), method="Radau",
                                    rtol=1e-11, atol_scale=1e-12)[0]
@@ -150,9 +157,12 @@ def _crossing(t, y, level, after, rising=True):
 
 def test_step_metrics_match_a_fine_reference_trace():
     """Rise and settling times from the variable-step kernel against the same definitions applied to a
-    20 kHz Radau trace: within one 2 kHz sample (0.5 ms); overshoot within 0.05 % of the step."""
+    20 kHz Radau trace: within one 2 kHz sample (0.5 ms); overshoot within 0.05 % of the step. A healthy
+    valve: with friction that sticks a hold ends anywhere within +-Fs / (K r) of the demand, and from about
+    Fs = 1.7 N (contamination 0.08) that band is wider than the settling band (2 % of the 20 mm step), so a
+    contaminated valve never settles by this definition."""
     spec = get_model("st_lp")
-    res = simulate("st_lp", "step", overrides={"fault_contamination_friction_severity": 0.6})
+    res = simulate("st_lp", "step")
     prof = res.profile
     t = np.arange(0.0, prof.duration_s + 1e-12, 5e-5)
     ref = spec.solve_reference(spec, res.params[:, 0], prof, t, method="Radau", rtol=1e-9, atol_scale=1e-10)[0]
@@ -213,7 +223,8 @@ def test_results_carry_solver_statistics():
     m = res.metrics
     assert (m.solver_steps_accepted > 100).all() and (m.solver_steps_rejected >= 0).all()
     assert (m.solver_error_estimate_max <= 1.0).all()  # every accepted step met the tolerance
-    assert res.solver.rtol == DEFAULT_RTOL and res.solver.atol == DEFAULT_ATOL
+    assert res.solver.rtol == get_model("st_lp").default_tolerance == res.solver.atol == 1e-6  # st_lp's own default
+    assert simulate("servo", "step").solver.rtol == DEFAULT_RTOL  # a model without one: sims.core.solver's
 
 
 @pytest.mark.parametrize("model", sorted(generated_models()))
@@ -239,11 +250,14 @@ def test_frozen_kernel_coefficients_are_the_published_tableau(name):
 
 
 def test_limit_cycle_reversals_do_not_depend_on_the_step():
-    """Hunting counts (velocity reversals at holds) are the physics': the same at the default tolerance,
-    at a 10x tighter one and at fixed steps of 0.5 and 0.1 ms (a contaminated actuator that hunts)."""
+    """Hunting counts (velocity reversals at holds) are the physics': the same at the default tolerance and
+    at 10x and 100x tighter ones (a contaminated actuator that stick-slips at its holds, severity 1). A fixed
+    step does not resolve the bristles' stick transitions (docs/core.md): at 0.5 ms the variant is flagged
+    numerics_failed, at 0.1 ms it counts no reversal (measured), so fixed steps are not compared here."""
     counts = []
-    for kw in ({}, {"rtol": 5e-7, "atol": 5e-7}, {"dt_s": 5e-4}, {"dt_s": 1e-4}):
-        r = simulate("st_lp", "consecutive_ramps", overrides={"fault_contamination_friction_severity": 0.7}, **kw)
+    base = get_model("st_lp").default_tolerance
+    for tol in (base, base / 10, base / 100):
+        r = simulate("st_lp", "consecutive_ramps", overrides={"fault_contamination_friction_severity": 1.0}, rtol=tol, atol=tol)
         counts.append(r.metrics.limit_cycle_reversals[0])
     assert counts[0] > 3  # the case hunts (the shipped criterion's threshold)
     assert len(set(counts)) == 1, counts

@@ -24,7 +24,7 @@ import yaml
 from scipy import stats
 
 from ..models import get_model
-from ..core.solver import DEFAULT_ATOL, DEFAULT_RTOL, Solver
+from ..core.solver import Solver
 from ..faults import FAMILIES
 from ..parameters import InputError
 from ..strict import load_yaml, read_text, type_name
@@ -436,8 +436,10 @@ def _test_run(spec: dict, where: _Where, model) -> dict:
         default_dt = own_dt(model.default_dt_s) if own_dt else model.default_dt_s
         solver = Solver(fixed_dt_s=_number(solver_spec.get("dt", default_dt), solver_where / "dt", 0.0, 0.01, strict_low=True))
     else:
-        solver = Solver(rtol=_number(solver_spec.get("rtol", DEFAULT_RTOL), solver_where / "rtol", 1e-12, 0.1),
-                        atol=_number(solver_spec.get("atol", DEFAULT_ATOL), solver_where / "atol", 0.0, strict_low=True))
+        from ..simulate import default_tolerances
+        d_rtol, d_atol = default_tolerances(model)
+        solver = Solver(rtol=_number(solver_spec.get("rtol", d_rtol), solver_where / "rtol", 1e-12, 0.1),
+                        atol=_number(solver_spec.get("atol", d_atol), solver_where / "atol", 0.0, strict_low=True))
     return {"prof_name": prof_name, "prof_settings": prof_settings, "profile": profile, "solver": solver}
 
 

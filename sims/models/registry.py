@@ -44,6 +44,7 @@ class ModelSpec:
     metrics: tuple = tracking_metrics.METRICS  # (name, unit, description) per online metric
     profiles: ModuleType = command_profiles  # module with PROFILE_NAMES and build_profile(name, settings, duration_s, where)
     error_control: bool = True             # False: the model's kernel runs a fixed step only (camless)
+    default_tolerance: float | None = None  # rtol = atol when a run gives none (None: sims.core.solver's defaults)
     stroke_parameter: str = "stroke_m"     # what "N % stroke" thresholds refer to
     metric_settings: Callable = tracking.metric_settings      # (profile, overrides, where) -> settings vector
     metric_applicable: Callable = tracking.metric_applicable  # (metric, profile) -> None or why not

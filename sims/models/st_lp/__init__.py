@@ -12,4 +12,8 @@ MODEL = declare_model(
     description="steam-turbine control valve, legacy LP oil actuator (seed 000)",
     default_dt_s=5e-4,  # the seed rig's 2 kHz sampling; ramps 0.005 %, trip 0.10 % of stroke vs Radau
     diagnosis=DIAGNOSIS,
+    # Friction that sticks (issue 16) needs a tighter default than sims.core.solver's 5e-6: measured against
+    # Radau at 1e-11, the review's stuck-spool steps are 0.133 % (severity 0.25) and 0.041 % (0.5) of stroke
+    # off at 5e-6, 0.057 % and 0.011 % at 1e-6, for 1.7x the steps (docs/core.md, "Accuracy").
+    default_tolerance=1e-6,
 )
