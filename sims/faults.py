@@ -65,6 +65,8 @@ FAMILIES = {f.name: f for f in (
     FaultFamily("ih_nozzle_fouling", "fouling of the I/H converter's nozzle and orifice by oil contamination: lower "
                 "gain, slower response (the commonest contamination failure of LP systems)"),
     FaultFamily("air_entrainment", "air drawn into the oil (suction leak, low tank level, foaming of degraded oil)"),
+    FaultFamily("esv_failure", "the emergency stop valve failing to close on a trip or closing slowly (seized or "
+                "scaled stem, fouled trip relay, weak closing spring)"),
 )}
 
 

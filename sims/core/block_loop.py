@@ -32,6 +32,14 @@ What a model supplies (its ``hooks.py``, all ``@jit`` functions over the block b
 ``command_delay(blk, lane, stride)``  transport delay of the command [s]
 =================================  ==============================================================
 
+Optional, for a model with outcome metrics of its own beyond the tracking ones (a plant: peak speed,
+energy let through): ``N_EXTRA_ACCUMULATORS`` and ``extra_start(blk, lane, stride, acc, s)``,
+``extra_update(blk, lane, stride, acc, settings, t0, t1, s0, s1)``, ``extra_finalize(blk, acc, stride,
+settings, t_end, out, col)`` over its own accumulator rows ``acc`` (after the tracking ones), writing
+``out`` rows from ``metrics.N_METRICS`` on (helpers: ``metrics.time_above``, ``integral_after``,
+``window_extremes``). Only a hooks.py that declares ``N_EXTRA_ACCUMULATORS`` gets these calls rendered:
+every other kernel's source stays byte for byte what it was.
+
 The loop (per block of lanes, blocks in parallel with ``prange``; bitwise independent of the block
 size, the variant order and the thread count because a lane's arithmetic never reads another lane):
 
@@ -87,7 +95,7 @@ from .hooks import (
     FAULT_ROWS, N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, STATE_SCALE, command_delay, derive, initial_state,
     monitor, numerically_sound, outputs, project, rhs, w_factor, w_solve,
 )
-
+<<EXTRA_IMPORT>>
 METHOD = "<<METHOD>>"  # sims.core.rosenbrock; its transformed coefficients are written out in _attempt
 STAGES = <<N_STAGES>>
 GAMMA = <<GAMMA>>
@@ -100,7 +108,7 @@ ROW_ACC = ROW_PREV + N_STATES     # metric accumulators (sims.core.metrics)
 # lane keeps value = a + b t per channel until its next event: the stage inputs are then two flops, not a
 # search. Channels: delayed command, supply, dump, reference command. They are evaluated in _plan, not in the
 # SIMD loop: computed there, LLVM reports an "unsafe indirect dependence" and leaves the loop scalar (measured).
-ROW_CH = ROW_ACC + M.N_ACCUMULATORS
+ROW_CH = ROW_ACC + M.N_ACCUMULATORS<<EXTRA_ROWS>>
 ROW_IN = ROW_CH + 8     # the stage inputs of the next attempt (3 a stage), written by _plan
 ROW_T = ROW_IN + 3 * STAGES  # lane time
 ROW_T1 = ROW_T + 1      # end of the attempted step
@@ -266,7 +274,7 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
         M.reset_accumulators(blk, acc, W)
         y_true, ym, _v, aux, q = monitor(blk, o, W, 0.0, channel_at(cmd_t, cmd_v, 0.0, 1), u0, s0)
         M.start(blk, acc, W, y_true, ym, aux, q)
-        blk[ROW_T * W + o] = 0.0
+<<EXTRA_START>>        blk[ROW_T * W + o] = 0.0
         blk[ROW_H * W + o] = min(solver[S.V_H_INIT], h_max)
         blk[ROW_EVENT * W + o] = -1.0
         blk[ROW_DONE * W + o] = 0.0
@@ -319,7 +327,7 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
                 y_true, ym, v, aux, q = monitor(blk, o, W, t1, cmd1, sup1, s)
                 M.update(blk, acc, W, settings, t0, t1, in_holds(hold_bounds, t0, t1), y_true, ym, blk[ROW_REF0 * W + o],
                          _frac(cmd1) * stroke, stroke, v, aux, q)
-                r = rec_row[lane]
+<<EXTRA_UPDATE>>                r = rec_row[lane]
                 if r >= 0:
                     _record(blk, o, traces, r, rec_next, lane, record_dt, n_samples, t0, t1,
                             cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v)
@@ -357,7 +365,7 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
         acc = ROW_ACC * W + o
         status_out[lo + lane] = 1 if blk[acc + M.A_FAILED * W] > 0.0 else 0
         M.finalize(blk, acc, W, settings, t_end, metrics_out, lo + lane)
-        for k in range(N_STATS):
+<<EXTRA_FINALIZE>>        for k in range(N_STATS):
             stats_out[k, lo + lane] = blk[(ROW_STATS + k) * W + o]
 
 
@@ -495,8 +503,27 @@ def _stages_source(tableau, n: int) -> tuple[str, str, str]:
             "\n".join(plan))
 
 
-def render(model: str, n_states: int, method: str = KERNEL_METHOD) -> str:
-    """Source of ``sims/models/<model>/kernel.py`` for a model with ``n_states`` states."""
+EXTRA_METRIC_CALLS = {  # rendered only for a hooks.py that declares N_EXTRA_ACCUMULATORS (module docstring)
+    "EXTRA_IMPORT": "from .hooks import N_EXTRA_ACCUMULATORS, extra_finalize, extra_start, extra_update\n",
+    "EXTRA_ROWS": " + N_EXTRA_ACCUMULATORS",
+    "EXTRA_START": "        extra_start(blk, o, W, acc + M.N_ACCUMULATORS * W, s0)\n",
+    "EXTRA_UPDATE": "                extra_update(blk, o, W, acc + M.N_ACCUMULATORS * W, settings, t0, t1, _load(blk, ROW_PREV, o), s)\n",
+    "EXTRA_FINALIZE": "        extra_finalize(blk, acc + M.N_ACCUMULATORS * W, W, settings, t_end, metrics_out, lo + lane)\n",
+}
+
+
+def has_extra_metrics(hooks_file: Path) -> bool:
+    """True if a model's hooks.py declares ``N_EXTRA_ACCUMULATORS`` (read without importing it)."""
+    if not hooks_file.exists():
+        return False
+    tree = ast.parse(hooks_file.read_text())
+    return any(isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "N_EXTRA_ACCUMULATORS" for t in node.targets)
+               for node in tree.body)
+
+
+def render(model: str, n_states: int, method: str = KERNEL_METHOD, extra_metrics: bool = False) -> str:
+    """Source of ``sims/models/<model>/kernel.py`` for a model with ``n_states`` states (``extra_metrics``:
+    with the calls of the model's own metric hooks)."""
     n = n_states
     tableau = METHODS[method]
     stages, err_lines, plan_lines = _stages_source(tableau, n)
@@ -524,6 +551,7 @@ def render(model: str, n_states: int, method: str = KERNEL_METHOD) -> str:
         "YVEC": _tuple("y[{k}]", n),
         "STROKE": "STROKE_ROW",
     }
+    parts.update({key: (call if extra_metrics else "") for key, call in EXTRA_METRIC_CALLS.items()})
     for key, value in parts.items():
         src = src.replace(f"<<{key}>>", value)
     src = src.replace("from .hooks import (\n", "from .hooks import (\n    COMMAND_OUTPUT, STROKE_ROW,\n", 1)
@@ -568,7 +596,8 @@ def load_kernel(package: str) -> ModuleType:
     method = os.environ.get("SIMS_KERNEL_METHOD", KERNEL_METHOD)  # another tableau only to compare methods
     if method not in METHODS:
         raise SystemExit(f"SIMS_KERNEL_METHOD={method}: not one of {', '.join(METHODS)}")
-    src = render(model, _state_count(MODELS_ROOT / model / "rhs.py"), method)
+    src = render(model, _state_count(MODELS_ROOT / model / "rhs.py"), method,
+                 has_extra_metrics(MODELS_ROOT / model / "hooks.py"))
     path = kernel_path(model)
     if not (path.exists() and path.read_text() == src):
         try:
@@ -594,7 +623,8 @@ def main(argv=None) -> int:
     """Render every generated kernel, to read one (imports render them anyway)."""
     method = os.environ.get("SIMS_KERNEL_METHOD", KERNEL_METHOD)
     for model, n in generated_models().items():
-        atomic_write_bytes(kernel_path(model), render(model, n, method).encode())
+        src = render(model, n, method, has_extra_metrics(MODELS_ROOT / model / "hooks.py"))
+        atomic_write_bytes(kernel_path(model), src.encode())
         print(f"wrote {kernel_path(model)} ({method})")
     return 0
 

@@ -258,3 +258,42 @@ def finalize(blk, base, stride, settings, t_end, out, col):
     out[11, col] = blk[base + A_FINAL * stride]
     out[12, col] = blk[base + A_FLOW_TRIP * stride] if settings[S_TRIP_T] >= 0.0 else math.nan
     out[13, col] = blk[base + A_FINAL_M * stride]
+
+
+# --- excursion metrics: building blocks for a model's own online metrics -------------------------------
+# A model whose outcome is a plant quantity (a speed, a power) rather than a tracking error declares
+# ``N_EXTRA_ACCUMULATORS`` and ``extra_start`` / ``extra_update`` / ``extra_finalize`` in its hooks.py
+# (sims.core.block_loop renders the calls for it only) and composes them from these, each over the
+# linear dense output of one accepted step [t0, t1] (a0 at t0, a1 at t1).
+
+@jit
+def time_above(t0, t1, a0, a1, level):
+    """Time [s] inside [t0, t1] during which the linear a(t) is above ``level``."""
+    if a0 > level and a1 > level:
+        return t1 - t0
+    if a0 <= level and a1 <= level:
+        return 0.0
+    tc = crossing(t0, t1, a0, a1, level)
+    return t1 - tc if a1 > level else tc - t0
+
+
+@jit
+def integral_after(t0, t1, a0, a1, start_s):
+    """Integral of the linear a(t) over [max(t0, start_s), t1] (0 if the step ends before start_s)."""
+    if t1 <= start_s:
+        return 0.0
+    if t0 >= start_s:
+        return 0.5 * (t1 - t0) * (a0 + a1)
+    a_start = a0 + (a1 - a0) * (start_s - t0) / (t1 - t0)
+    return 0.5 * (t1 - start_s) * (a_start + a1)
+
+
+@jit
+def window_extremes(blk, at_min, at_max, t0, start_s, a1):
+    """Keep min and max of a signal (at buffer offsets at_min, at_max) at the ends of the steps that start
+    at or after ``start_s``."""
+    if t0 >= start_s - 1e-12:
+        if a1 < blk[at_min]:
+            blk[at_min] = a1
+        if a1 > blk[at_max]:
+            blk[at_max] = a1

@@ -59,13 +59,16 @@ class ModelSpec:
         return tuple(m[0] for m in self.metrics)
 
 
-def declare_model(package: str, description: str, default_dt_s: float, **options) -> ModelSpec:
+def declare_model(package: str, description: str, default_dt_s: float, table: ParameterTable | None = None,
+                  **options) -> ModelSpec:
     """The ModelSpec of the model package ``package`` (its ``__name__``), from the package's files by
     convention: ``parameters.csv`` (the table and the fault families, sims.parameters.model_table), ``rhs.py`` (STATE_NAMES, OUTPUT_NAMES) and the
     kernel: generated from the shared block loop when the package has a ``hooks.py``
-    (sims.core.block_loop.load_kernel), else its own ``kernel.py``. ``options``: the other ModelSpec fields.
+    (sims.core.block_loop.load_kernel), else its own ``kernel.py``. ``table``: a table the model composed
+    itself (a plant wrapping another model's table) instead of its parameters.csv alone. ``options``: the
+    other ModelSpec fields.
     """
-    table = model_table(package)
+    table = table if table is not None else model_table(package)
     rhs = importlib.import_module(f"{package}.rhs")
     if (Path(importlib.import_module(package).__file__).parent / "hooks.py").exists():
         from ..core.block_loop import load_kernel
