@@ -80,6 +80,9 @@ def test_steady_speed_deviation_is_droop_times_load_change(p):
         return w - (ref - p["governor_droop_fraction"] * (p_m - p_ref))
     w_expected = optimize.brentq(residual, 0.9, 1.1)
     assert (w_sim - ref) == pytest.approx(w_expected - ref, rel=0.02)
+    # droop x the change of the power the turbine delivers (the load with its frequency damping, and losses)
+    p_m = tr["mechanical_power_fraction"].to_numpy()
+    assert (w_sim - ref) == pytest.approx(-p["governor_droop_fraction"] * (p_m[late].mean() - p_m[0]), rel=0.02)
     # and to first order that is droop x load change
     assert (w_expected - ref) == pytest.approx(-p["governor_droop_fraction"] * (load1 - load0), rel=0.05)
 
