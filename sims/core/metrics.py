@@ -23,6 +23,10 @@ not the valve; issue 16):
 - tracking_exceed_time_s: first time |e| > ``exceed_threshold`` x stroke (when a tracking criterion is first violated).
 Times are from the start of the test; NaN where the metric does not apply to the profile
 (no step, no trip); alarm/exceed times are +inf when it never happens.
+
+A model with outcome metrics of its own (a plant: peak speed, energy let through) adds them through the
+block loop's optional extra-metric hooks, built from the excursion helpers at the end of this module
+(``time_above``, ``integral_after``, ``window_extremes``).
 """
 import math
 

@@ -41,6 +41,7 @@ derived rows. st_lp's functions read row i at ``blk[i * stride + lane]``; called
 VALVE_ROWS x stride they read their own rows, so st_lp's physics is reused as is, not copied.
 """
 from collections import namedtuple
+from pathlib import Path
 
 from ...components._jit import jit
 from ...core.stepping import all_finite
@@ -48,7 +49,6 @@ from ...faults import fault_rows, fill_inverse_ramps, inverse_ramp_names, level_
 from ...parameters import ParameterTable, read_table, row_index
 from ..st_lp import hooks as valve_hooks
 from ..st_lp import rhs as valve
-from pathlib import Path
 
 OWN = read_table("st_turbine", Path(__file__).with_name("parameters.csv"))  # the plant's own rows
 VALVE_ROWS = len(OWN)  # st_lp's rows start here: its functions are called at lane + VALVE_ROWS * stride
