@@ -205,3 +205,15 @@ def test_partial_stroke_test_moves_a_healthy_esv_and_finds_a_stuck_one():
     assert r.metrics.esv_travel_min[0] == pytest.approx(1.0 - travel, abs=1e-3)  # inside its full-flow travel
     assert r.metrics.esv_travel_min[1] == 1.0
     assert (r.metrics.peak_speed_pct < 100.5).all() and (r.metrics.overspeed_trip == 0).all()
+
+
+def test_only_a_model_declaring_extra_metrics_gets_their_calls_rendered():
+    """The block loop's extra-metric hooks change no other model's kernel (its source is rendered as before)."""
+    from sims.core import block_loop
+    for model, n in block_loop.generated_models().items():
+        has = block_loop.has_extra_metrics(block_loop.MODELS_ROOT / model / "hooks.py")
+        src = block_loop.render(model, n, extra_metrics=has)
+        assert has == (model == MODEL)
+        assert ("extra_update" in src) == has and "<<" not in src
+        if not has:
+            assert src == block_loop.render(model, n)
