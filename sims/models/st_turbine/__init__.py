@@ -55,4 +55,5 @@ MODEL = declare_model(
     profiles=plant_profiles,
     metric_settings=metric_settings,
     metric_applicable=metric_applicable,
+    default_tolerance=1e-6,  # the st_lp actuator inside, with its friction that sticks (sims/models/st_lp/__init__.py)
 )
