@@ -1,4 +1,5 @@
-"""The ``fmea`` command line: ``fmea report RESULTS_FOLDER [--out DIR] [--format html,md,csv]``.
+"""The ``fmea`` command line: ``fmea report RESULTS_FOLDER [--out DIR] [--format html,md,csv] [--actions FILE]`` and
+``fmea diff OLD NEW`` (two reports' worksheet.csv: the rows and ratings that changed).
 
 Bad input answers one line on stderr naming the file/column/argument and exits with status 2;
 no traceback.
@@ -33,7 +34,7 @@ def cmd_report(args) -> int:
     out = Path(args.out) if args.out else folder / "fmea_report"
     if folder.is_dir():
         check_out_dir(out)  # before the report is computed
-    report = build_report(folder)
+    report = build_report(folder, actions=args.actions)
     try:
         written = write_report(report, out, formats)
     except OSError as exc:
@@ -44,6 +45,13 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_diff(args) -> int:
+    from .diff import diff_reports
+    for line in diff_reports(args.old, args.new):
+        print(line)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineErrorParser(prog="fmea", description="FMEA/FMECA reports from sims campaign results")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineErrorParser)
@@ -51,7 +59,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("folder", help="results folder of `sims run`")
     p.add_argument("--out", help="output folder (default: RESULTS_FOLDER/fmea_report)")
     p.add_argument("--format", default="html,md,csv", help="comma-separated: html, md, csv (PNG figures are always written)")
+    p.add_argument("--actions", help="YAML of recommended actions merged by row key (docs/fmea.md)")
     p.set_defaults(func=cmd_report)
+    d = sub.add_parser("diff", help="rows and ratings that changed between two reports (their worksheet.csv)")
+    d.add_argument("old", help="report folder (or its worksheet.csv) before")
+    d.add_argument("new", help="report folder (or its worksheet.csv) after")
+    d.set_defaults(func=cmd_diff)
     return parser
 
 

@@ -41,7 +41,13 @@ class Proportion:
 
     @property
     def interval(self) -> tuple[float, float]:
-        return wilson_interval(self.k, self.n, 0.95)
+        """Wilson 95 %; the bound at k = 0 (k = n) is exactly 0 (1): the closed form, not the 1e-17 of rounding."""
+        low, high = wilson_interval(self.k, self.n, 0.95)
+        if self.n and self.k == 0:
+            low = 0.0
+        if self.n and self.k == self.n:
+            high = 1.0
+        return low, high
 
 
 def families(frame: pd.DataFrame) -> list[str]:
@@ -77,6 +83,39 @@ def violated(frame: pd.DataFrame, criterion: str) -> np.ndarray:
     they only occur for numerically failed variants, which the evidence sets exclude."""
     col = "failed" if criterion == ANY_EFFECT else f"fail_{criterion}"
     return frame[col].fillna(False).to_numpy(dtype=bool)
+
+
+def fault_free(frame: pd.DataFrame, fams: list[str]) -> np.ndarray:
+    """Variants with no fault present and status ok (the healthy population of the false-alarm gate)."""
+    return ~present_matrix(frame, fams).any(axis=1) & ok_mask(frame)
+
+
+def false_alarms(frame: pd.DataFrame, fams: list[str], monitor: str) -> Proportion:
+    """How often ``monitor`` alarms on a healthy actuator: fault-free variants that violate no criterion
+    (an alarm on a tolerance-only violation is a true alarm, not a false one)."""
+    quiet = fault_free(frame, fams) & ~violated(frame, ANY_EFFECT)
+    t = frame[MONITOR_COLUMNS[monitor]].to_numpy(dtype=float)
+    return Proportion(int((np.isfinite(t) & quiet).sum()), int(quiet.sum()))
+
+
+def onset_time(frame: pd.DataFrame, fams: list[str]) -> np.ndarray:
+    """Per variant, the earliest onset of the faults present (each test's own clock; inf = no fault)."""
+    t = np.full(len(frame), np.inf)
+    for f in fams:
+        col = f"fault_{f}_onset_s"
+        if col not in frame:
+            continue
+        on = frame[col].to_numpy(dtype=float)
+        present = frame[f"fault_{f}_present"].to_numpy(dtype=bool)
+        t = np.where(present & np.isfinite(on), np.minimum(t, on), t)
+    return t
+
+
+def detected_within_ftti(alarm_s: np.ndarray, reaction_s: float, onset_s: np.ndarray, ftti_s: float) -> np.ndarray:
+    """Detected when the alarm and the system's reaction are complete within the fault-tolerant time interval
+    that starts at the fault's onset: alarm + reaction <= onset + FTTI (ISO 26262-1 FTTI; IEC 61508 process
+    safety time)."""
+    return alarm_s + reaction_s <= onset_s + ftti_s
 
 
 def alarm_time(frame: pd.DataFrame, monitors: list[str]) -> np.ndarray:

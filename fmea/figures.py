@@ -41,35 +41,33 @@ def fragility_figure(family: str, curves: dict[str, pd.DataFrame], basis: str) -
 
 
 def criticality_matrix(points: list[dict]) -> bytes:
-    """MIL-STD-1629A criticality matrix: severity class (x) against Cm (log y), with intervals."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    labels_seen = set()
-    offsets = {}
-    colours = {f: f"C{i % 10}" for i, f in enumerate(sorted({p["family"] for p in points}))}
+    """MIL-STD-1629A criticality matrix: severity class (x) against Cm (log y), with intervals.
+
+    One point per fault family and class (exclusive modes). Families sit side by side within a class at a fixed
+    offset each and are named in the legend only: point labels written beside the points overlapped."""
+    fig, ax = plt.subplots(figsize=(7.2, 4.4))
+    fams = sorted({p["family"] for p in points})
+    width = 0.7 / max(len(fams), 1)
+    drawn = set()
     for p in points:
         if p["class"] not in CLASS_ORDER or not math.isfinite(p["cm"]):
             continue
-        x0 = CLASS_ORDER.index(p["class"])
-        j = offsets.get(x0, 0)
-        offsets[x0] = j + 1
-        x = x0 + 0.08 * (j - 2)
+        i = fams.index(p["family"])
+        x = CLASS_ORDER.index(p["class"]) - 0.35 + width * (i + 0.5)
         cm = max(p["cm"], 1e-12)
         lo, hi = max(p["lo"], 1e-12), max(p["hi"], 1e-12)
-        fam = p["family"]
-        colour = colours[fam]
-        ax.errorbar([x], [cm], yerr=[[max(cm - lo, 0.0)], [max(hi - cm, 0.0)]], fmt="o", color=colour, capsize=3,
-                    label=fam if fam not in labels_seen else None)
-        labels_seen.add(fam)
-        ax.annotate(p["effect"], (x, cm), textcoords="offset points", xytext=(5, 3), fontsize=7)
+        ax.errorbar([x], [cm], yerr=[[max(cm - lo, 0.0)], [max(hi - cm, 0.0)]], fmt="o", color=f"C{i % 10}", capsize=3,
+                    label=p["family"] if p["family"] not in drawn else None)
+        drawn.add(p["family"])
     ax.set_xticks(range(len(CLASS_ORDER)), CLASS_ORDER)
     ax.set_xlim(-0.5, len(CLASS_ORDER) - 0.5)
     ax.set_yscale("log")
-    ax.set_xlabel("severity class (MIL-STD-1629A)")
-    ax.set_ylabel("Cm = beta alpha lambda_p t (per item and mission)")
-    ax.set_title("criticality matrix (points at 1e-12 have Cm = 0)", fontsize=10)
+    ax.set_xlabel("severity class of the worst effect (MIL-STD-1629A)")
+    ax.set_ylabel("Cm = beta alpha lambda_p t")
+    ax.set_title("criticality matrix (each fault counted once, at its worst effect)", fontsize=10)
     ax.grid(alpha=0.3, which="both")
-    if labels_seen:
-        ax.legend(fontsize=8, loc="best")
+    if drawn:
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _png(fig)
 
 

@@ -11,23 +11,71 @@ import pandas as pd
 from .worksheet import WORKSHEET_COLUMNS
 
 FORMATS = ("html", "md", "csv")
-SHOWN = ["failure_mode", "local_effect", "system_effect", "S", "O", "D", "RPN", "AP", "variants", "effect_variants",
-         "p_effect", "p_effect_ci95", "p_mission", "O_ci95", "p_detect", "p_detect_ci95", "D_ci95", "note"]
-HEADINGS = {"failure_mode": "failure mode", "local_effect": "local effect", "system_effect": "system effect",
+# The form as the reader sees it (AIAG & VDA 2019 DFMEA, steps 2-6); every column is in worksheet.csv.
+SHOWN = ["component", "function", "failure_effect", "failure_mode", "failure_cause", "prevention_controls",
+         "detection_controls", "S", "O", "D", "AP", "RPN", "recommended_action", "responsibility", "target_date", "status",
+         "revised_S", "revised_O", "revised_D", "revised_AP", "note"]
+# The evidence behind each rating (a second table under the form).
+SHOWN_EVIDENCE = ["row_key", "evidence_basis", "variants", "effect_variants", "p_effect", "p_effect_ci95", "lambda_per_h",
+                  "lambda_error_factor", "lambda_source", "p_cause", "O_range", "detected_variants", "p_detect",
+                  "p_detect_ci95", "D_ci95", "detection_rule", "S_note"]
+HEADINGS = {"failure_effect": "failure effect (FE)", "failure_mode": "failure mode (FM)", "failure_cause": "failure cause (FC)",
+            "prevention_controls": "prevention controls", "detection_controls": "detection controls",
+            "recommended_action": "recommended action", "target_date": "target date", "revised_S": "rev. S",
+            "revised_O": "rev. O", "revised_D": "rev. D", "revised_AP": "rev. AP", "row_key": "row",
             "effect_variants": "with effect", "p_effect": "P(effect|fault)", "p_effect_ci95": "95 % CI",
-            "p_mission": "P(effect in mission)", "O_ci95": "O at CI", "p_detect": "P(detect|effect)",
-            "p_detect_ci95": "95 % CI ", "D_ci95": "D at CI"}
+            "lambda_per_h": "lambda /h", "lambda_error_factor": "EF", "lambda_source": "lambda source",
+            "p_cause": "P(cause in exposure)", "O_range": "O over lambda band", "p_detect": "P(detect|effect)",
+            "p_detect_ci95": "95 % CI ", "D_ci95": "D at CI", "detection_rule": "detection rule", "S_note": "S source"}
 
 
 def header_lines(r) -> list[str]:
     done = f"{r.variants_done:,} of {r.samples:,} variants"
+    c = r.ctx
+    exposure = f"{c.exposure_time_h:g} h ({c.exposure_name})" if c.exposure_time_h is not None else "not given"
     lines = [
+        f"team: {c.team or 'not stated'}; date: {c.date or 'not stated'}; revision: {c.revision or 'not stated'}",
         f"campaign: {r.campaign_name} (hash {r.campaign_hash}{', verified against the stored campaign' if r.hash_verified else ', DOES NOT match the stored campaign text'})",
         f"results: {r.folder}; {done}{'' if r.complete else ' - INCOMPLETE'}; {r.n_ok:,} ok, {r.n_numerics_failed:,} numerically failed (excluded)",
         f"code version: results {r.results_code_version}, report {r.report_code_version}; generated {r.generated}",
-        f"item: {r.ctx.item}; function: {r.ctx.function}; mission time {r.ctx.mission_time_h if r.ctx.mission_time_h is not None else 'not given'} h",
-        f"detection controls: {r.ctx.monitor_text}",
+        f"item: {c.item}; subsystem: actuator (model {c.model}); function: {c.function}; exposure time {exposure}",
+        f"detection controls: {detection_text(c)}",
     ]
+    return lines
+
+
+def detection_text(ctx) -> str:
+    from .worksheet import detection_controls_text
+    return detection_controls_text(ctx)
+
+
+def not_exercised(r) -> list[str]:
+    return [row["family"] for row in r.rows if row["row_kind"] == "not exercised"]
+
+
+def summary(r) -> dict:
+    """The first screen: AP counts, the top risks, what the bench does not test."""
+    rated = [x for x in r.rows if x.get("AP")]
+    counts = {ap: sum(1 for x in rated if x["AP"] == ap) for ap in ("H", "M", "L")}
+    top = pd.DataFrame([{"AP": x["AP"], "RPN": x["RPN"], "S": x["S"], "O": x["O"], "D": x["D"], "cause": x["family"],
+                         "effect": x["failure_effect"], "component": x["component"]} for x in rated[:5]],
+                       columns=["AP", "RPN", "S", "O", "D", "cause", "effect", "component"])
+    no_credit = [m for m in r.ctx.monitors if m not in r.ctx.credited]
+    return {"counts": counts, "top": top, "not_exercised": not_exercised(r), "untested_functions": r.untested_functions,
+            "no_credit": no_credit}
+
+
+def summary_lines(r) -> list[str]:
+    s = summary(r)
+    c = s["counts"]
+    lines = [f"Action Priority: {c['H']} high, {c['M']} medium, {c['L']} low ({sum(c.values())} rated rows, "
+             f"{len(s['not_exercised'])} causes not rated)"]
+    if s["not_exercised"]:
+        lines.append("NOT EXERCISED, NOT RATED (no test trips a criterion with these causes): " + ", ".join(s["not_exercised"]))
+    if s["untested_functions"]:
+        lines.append("functions no criterion judges: " + "; ".join(s["untested_functions"]))
+    if s["no_credit"]:
+        lines.append("monitors without detection credit (false alarms above the limit): " + ", ".join(s["no_credit"]))
     return lines
 
 
@@ -67,14 +115,18 @@ METHOD = [
     ("Evidence: P(effect | fault) is estimated on the single-fault variants (only that fault family present); "
     "a family without single-fault variants falls back to all variants with the fault present, and its basis says so. "
     "Numerically failed variants are excluded and counted."),
+    ("Rows: one failure chain each, cause (FC, a fault family) -> mode (FM, a criterion in words) -> effect (FE, the "
+    "criterion's effect); sorted by AP, then RPN. A cause whose evidence trips no criterion is NOT EXERCISED, NOT RATED."),
     "S: the severity the campaign declares for each criterion (criteria[].severity); a row joining several effects takes the worst.",
-    ("O: P(effect within the mission) = 1 - exp(-lambda P(effect | fault) T), lambda = faults.<family>.occurrence_per_hour, "
-    "T = fmea.mission_time_h; mapped by the occurrence table. 'O at CI' is O at the ends of the 95 % interval."),
-    ("D: P(a declared monitor alarms at or before the criterion is violated | effect). The violation time is the first "
-    "exceedance of the tracking threshold for the tracking criterion, the end of the test for criteria on whole-test metrics."),
+    ("O rates the cause, one O per family: P(cause within the exposure time) = 1 - exp(-lambda T), lambda = "
+    "faults.<family>.occurrence_per_hour (median), T = fmea.exposure_time_h; 'O over lambda band' is O at lambda/EF and lambda*EF "
+    "(EF = faults.<family>.occurrence_error_factor, a lognormal's 90 % band). No prevention control is credited."),
+    ("D (DFMEA: detection by the design's own monitors): P(a credited monitor's alarm plus the criterion's reaction_s ends "
+    "within its ftti_s after the fault's onset | effect). A criterion without ftti_s: alarm at or before the violation. "
+    "A monitor whose false-alarm rate on healthy variants exceeds fmea.false_alarm_limit earns no credit."),
     "RPN = S x O x D; AP from the AIAG & VDA 2019 Action Priority table. Intervals: 95 % Wilson score.",
-    ("Criticality (MIL-STD-1629A): Cm = beta alpha lambda_p t, beta = P(effect | fault) simulated, alpha = 1 (each fault family "
-    "is one failure mode with its own rate lambda_p), t = mission time; severity classes I (S 9-10), II (7-8), III (4-6), IV (1-3)."),
+    ("Criticality (MIL-STD-1629A): the item is the actuator, lambda_p = sum of the families' rates, alpha = lambda_f / lambda_p "
+    "(sums to 1), beta = P(worst effect in the class | fault): each fault counted once, so sum Cr <= sum lambda t."),
     ("Sensitivity: Spearman rank correlation of each tolerance and fault severity (absent fault = 0) with each effect over all "
     "ok variants, 95 % Fisher-z whiskers."),
 ]
@@ -110,30 +162,43 @@ pre{background:#f8f8f8;padding:6px;font-size:11px;white-space:pre-wrap}
 """
 
 
+def _banner(r) -> list[str]:
+    out = []
+    if not r.complete:
+        out.append(f"INCOMPLETE campaign: {r.variants_done:,} of {r.samples:,} variants.")
+    fams = not_exercised(r)
+    if fams:
+        out.append(f"NOT EXERCISED, NOT RATED: {', '.join(fams)}. No test of this campaign trips a criterion with "
+                   "these causes; their risk is unknown, not low.")
+    return out
+
+
 def to_html(r) -> str:
     parts = [(f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>FMEA report: {html.escape(r.campaign_name)}</title>"
              f"<style>{CSS}</style></head><body>")]
     parts.append(f"<h1>FMEA / FMECA report: {html.escape(r.campaign_name)}</h1>")
-    if not r.complete:
-        parts.append(f"<div class='banner'>INCOMPLETE campaign: {r.variants_done:,} of {r.samples:,} variants. "
-                     "Ratings rest on the finished chunks only.</div>")
+    parts += [f"<div class='banner'>{html.escape(b)}</div>" for b in _banner(r)]
     parts.append("<div class='hdr'>" + "<br>".join(html.escape(x) for x in header_lines(r)) + "</div>")
-    parts.append("<h2>Worksheet (IEC 60812:2018 / AIAG &amp; VDA 2019)</h2>")
+    s = summary(r)
+    parts.append("<h2>Summary</h2><ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in summary_lines(r)) + "</ul>")
+    if len(s["top"]):
+        parts.append("<p>Top risks (by AP, then RPN):</p>" + html_table(s["top"]))
+    parts.append("<h2>DFMEA form (AIAG &amp; VDA 2019; IEC 60812:2018 columns in the evidence table)</h2>")
+    parts.append(f"<p>item: {html.escape(r.ctx.item)}; subsystem: actuator (model {html.escape(r.ctx.model)}). "
+                 "Sorted by AP, then RPN.</p>")
     parts.append(html_table(r.worksheet, SHOWN, "ws"))
-    parts.append("<p>Failure causes (all rows of a family share it):</p><ul>")
-    for fam, cause in dict.fromkeys((row["family"], row["failure_cause"]) for row in r.rows):
-        parts.append(f"<li><b>{html.escape(fam)}</b>: {html.escape(cause)}</li>")
-    parts.append("</ul><h2>Method</h2><ul>" + "".join(f"<li>{html.escape(m)}</li>" for m in METHOD) + "</ul>")
+    parts.append("<h2>Evidence behind each row</h2>" + html_table(r.worksheet, SHOWN_EVIDENCE, "ws"))
+    parts.append("<h2>Test coverage (fault family x test)</h2>" + html_table(r.coverage))
+    parts.append("<h2>Method</h2><ul>" + "".join(f"<li>{html.escape(m)}</li>" for m in METHOD) + "</ul>")
     parts.append("<h2>Evidence per fault family and criterion</h2>")
     parts.append(html_table(r.evidence))
-    parts.append("<p>Fault-free variants (baseline):</p>" + html_table(r.baseline))
+    parts.append("<p>Fault-free variants (baseline) and the false-alarm gate:</p>" + html_table(r.baseline))
     parts.append("<h2>Fragility curves</h2>")
     for name, png in r.figures.items():
         if name.startswith("fragility_"):
             parts.append(_img(name, png))
-    parts.append("<h2>Criticality (MIL-STD-1629A)</h2>")
-    parts.append(html_table(r.criticality.assign(ci95=list(zip(r.criticality.lo, r.criticality.hi)))
-                            [["family", "effect", "S", "class", "beta", "cm", "ci95"]]))
+    parts.append("<h2>Criticality (MIL-STD-1629A, exclusive modes)</h2>")
+    parts.append(html_table(_mode_criticality(r)))
     parts.append(html_table(_item_criticality(r)))
     if "criticality_matrix.png" in r.figures:
         parts.append(_img("criticality_matrix.png", r.figures["criticality_matrix.png"]))
@@ -149,12 +214,20 @@ def to_html(r) -> str:
     return "\n".join(parts)
 
 
+def _mode_criticality(r) -> pd.DataFrame:
+    c = r.criticality
+    return pd.DataFrame({"family": c.family, "class (worst effect)": c["class"], "alpha": c.alpha, "beta": c.beta,
+                         "k of n": [f"{k} of {n}" for k, n in zip(c.k, c.n)], "Cm": c.cm, "Cm bound": list(zip(c.lo, c.hi))})
+
+
 def _item_criticality(r) -> pd.DataFrame:
     c = r.criticality
     rows = []
     for cls in ("I catastrophic", "II critical", "III marginal", "IV minor"):
         sel = c[c["class"] == cls]
-        rows.append({"severity class": cls, "modes x effects": len(sel), "Cr = sum Cm": float(sel.cm.sum()) if len(sel) else 0.0})
+        rows.append({"severity class": cls, "modes": len(sel), "Cr = sum Cm": float(sel.cm.sum()) if len(sel) else 0.0})
+    rows.append({"severity class": "all classes (bound: sum lambda t)", "modes": len(c),
+                 "Cr = sum Cm": f"{float(c.cm.sum()):.3g} <= {r.expected_faults:.3g}"})
     return pd.DataFrame(rows)
 
 
@@ -164,13 +237,18 @@ def _img(name: str, png: bytes) -> str:
 
 def to_markdown(r) -> str:
     lines = [f"# FMEA / FMECA report: {r.campaign_name}", ""]
-    if not r.complete:
-        lines += [f"**INCOMPLETE campaign: {r.variants_done:,} of {r.samples:,} variants.**", ""]
-    lines += [f"- {x}" for x in header_lines(r)] + ["", "## Worksheet", "", md_table(r.worksheet, SHOWN), ""]
-    lines += ["Failure causes:", ""] + [f"- **{f}**: {c}" for f, c in dict.fromkeys((x["family"], x["failure_cause"]) for x in r.rows)]
-    lines += ["", "## Method", ""] + [f"- {m}" for m in METHOD]
-    lines += ["", "## Evidence", "", md_table(r.evidence), "", md_table(r.baseline), "", "## Criticality", "",
-              md_table(_item_criticality(r)), "", "## Sensitivity (top 3 per effect)", "", md_table(_corr_table(r)), "",
+    lines += [f"**{b}**" for b in _banner(r)] + ([""] if _banner(r) else [])
+    lines += [f"- {x}" for x in header_lines(r)] + ["", "## Summary", ""] + [f"- {x}" for x in summary_lines(r)] + [""]
+    top = summary(r)["top"]
+    if len(top):
+        lines += ["Top risks (by AP, then RPN):", "", md_table(top), ""]
+    lines += ["## DFMEA form (sorted by AP, then RPN)", "", md_table(r.worksheet, SHOWN), ""]
+    lines += ["## Evidence behind each row", "", md_table(r.worksheet, SHOWN_EVIDENCE), ""]
+    lines += ["## Test coverage (fault family x test)", "", md_table(r.coverage), ""]
+    lines += ["## Method", ""] + [f"- {m}" for m in METHOD]
+    lines += ["", "## Evidence", "", md_table(r.evidence), "", md_table(r.baseline), "", "## Criticality (exclusive modes)", "",
+              md_table(_mode_criticality(r)), "", md_table(_item_criticality(r)), "",
+              "## Sensitivity (top 3 per effect)", "", md_table(_corr_table(r)), "",
               "Figures: " + ", ".join(f"[{n}](figures/{n})" for n in r.figures), ""]
     return "\n".join(lines)
 

@@ -24,7 +24,9 @@ from . import evidence as ev
 from . import figures
 from .ratings import load_ap_table, load_rating_table, resolve_table
 from .sensitivity import inputs, rank_correlations
-from .worksheet import Context, build_worksheet, context_from_campaign, rate_effect, worksheet_frame
+from .actions import load_actions, merge_actions
+from .worksheet import (Context, build_worksheet, context_from_campaign, coverage_matrix, criticality_table, rate_effect,
+                        untested_functions, worksheet_frame)
 
 NEEDED_METRICS = ("metric_position_alarm_time_s", "metric_pressure_alarm_time_s", "metric_tracking_exceed_time_s")
 
@@ -49,7 +51,10 @@ class Report:
     evidence: pd.DataFrame
     baseline: pd.DataFrame
     correlations: pd.DataFrame
-    criticality: pd.DataFrame
+    criticality: pd.DataFrame  # MIL-STD-1629A, exclusive modes (worksheet.criticality_table)
+    coverage: pd.DataFrame  # fault family x test
+    untested_functions: list
+    expected_faults: float  # sum of lambda T over the rated families: the bound of sum Cr
     tables: list  # (role, path, sha256[:12], source text)
     figures: dict = field(default_factory=dict)  # file name -> PNG bytes
     fragility: dict = field(default_factory=dict)  # family -> {effect: frame}
@@ -106,32 +111,25 @@ def _evidence_table(frame: pd.DataFrame, ctx: Context, fams: list[str], alarm_s:
     return pd.DataFrame(rows)
 
 
-def _baseline(frame: pd.DataFrame, ctx: Context, fams: list[str], alarm_s: np.ndarray) -> pd.DataFrame:
-    """Fault-free variants: how often tolerances alone violate a criterion, and the monitors' false alarms."""
-    none = ~ev.present_matrix(frame, fams).any(axis=1) & ev.ok_mask(frame)
+def _baseline(frame: pd.DataFrame, ctx: Context, fams: list[str]) -> pd.DataFrame:
+    """Fault-free variants: how often tolerances alone violate a criterion, and each monitor's false alarms
+    against the limit that decides its detection credit."""
+    none = ev.fault_free(frame, fams)
     n = int(none.sum())
     rows = []
     for c in ctx.criteria:
         p = ev.Proportion(int((ev.violated(frame, c.name) & none).sum()), n)
-        rows.append({"quantity": f"P({c.name} violated | no fault)", "k": p.k, "n": n, "p": p.p, "ci95": p.interval})
-    quiet = none & ~ev.violated(frame, ev.ANY_EFFECT) if "failed" in frame else none
-    fa = ev.Proportion(int((np.isfinite(alarm_s) & quiet).sum()), int(quiet.sum()))
-    rows.append({"quantity": "P(alarm | no fault, no criterion violated) (false alarms)", "k": fa.k, "n": fa.n, "p": fa.p,
-                 "ci95": fa.interval})
+        rows.append({"quantity": f"P({c.name} violated | no fault)", "k": p.k, "n": n, "p": p.p, "ci95": p.interval,
+                     "verdict": ""})
+    for m in ctx.monitors:
+        fa = ctx.false_alarm[m]
+        verdict = ("credited" if m in ctx.credited else "NO CREDIT") + f" (limit {ctx.false_alarm_limit:g})"
+        rows.append({"quantity": f"P({m} alarms | no fault, no criterion violated) (false alarms)", "k": fa.k, "n": fa.n,
+                     "p": fa.p, "ci95": fa.interval, "verdict": verdict if fa.n else "not measured: credited, unchecked"})
     return pd.DataFrame(rows)
 
 
-def _criticality(rows: list[dict]) -> pd.DataFrame:
-    out = []
-    for r in rows:
-        if r["row_kind"] != "effect":
-            continue
-        out.append({"family": r["family"], "effect": r["criterion"], "S": r["S"], "class": r["severity_class"],
-                    "beta": r["_p_effect"], "cm": r["_cm"], "lo": r["_cm_ci"][0], "hi": r["_cm_ci"][1]})
-    return pd.DataFrame(out, columns=["family", "effect", "S", "class", "beta", "cm", "lo", "hi"])
-
-
-def build_report(folder: str | Path, make_figures: bool = True) -> Report:
+def build_report(folder: str | Path, make_figures: bool = True, actions: str | Path | None = None) -> Report:
     folder = Path(folder)
     manifest, _paths, _complete = verify(folder)  # every listed chunk checked: a damaged folder is one line
     if "rare" in manifest:  # subset / IS variants are a weighted, deliberately biased sample: counts would mislead
@@ -145,8 +143,13 @@ def build_report(folder: str | Path, make_figures: bool = True) -> Report:
     ap = load_ap_table(sources["action_priority_table"])
     ctx = context_from_campaign(campaign, occurrence, detection, ap)
     fams = ev.families(frame)
-    alarm_s = ev.alarm_time(frame, ctx.monitors)
-    rows = build_worksheet(frame, ctx)
+    rows = build_worksheet(frame, ctx)  # also decides which monitors earn credit (ctx.credited)
+    alarm_s = ev.alarm_time(frame, ctx.credited)
+    if actions is not None:
+        merge_actions(rows, load_actions(actions), actions, ap)
+    crit_table = criticality_table(frame, ctx)
+    rated = [f for f in fams if f in ctx.faults and ctx.faults[f].occurrence_per_hour is not None]
+    expected = sum(ctx.faults[f].occurrence_per_hour for f in rated) * float(ctx.exposure_time_h or 0.0)
     ok = ev.ok_mask(frame)
     effects = {c.name: ev.violated(frame, c.name)[ok] for c in ctx.criteria}
     if len(effects) > 1:
@@ -159,8 +162,9 @@ def build_report(folder: str | Path, make_figures: bool = True) -> Report:
         results_code_version=str(manifest.get("code_version", "")), report_code_version=code_version(),
         generated=_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         n_ok=int(ok.sum()), n_numerics_failed=int((~ok).sum()), ctx=ctx, rows=rows, worksheet=worksheet_frame(rows),
-        evidence=_evidence_table(frame, ctx, fams, alarm_s), baseline=_baseline(frame, ctx, fams, alarm_s),
-        correlations=corr, criticality=_criticality(rows),
+        evidence=_evidence_table(frame, ctx, fams, alarm_s), baseline=_baseline(frame, ctx, fams),
+        correlations=corr, criticality=crit_table, coverage=coverage_matrix(frame, ctx),
+        untested_functions=untested_functions(ctx), expected_faults=expected,
         tables=[(k, str(v), _sha(v), t.source) for (k, v), t in zip(sources.items(), (occurrence, detection, ap))],
     )
     for family in fams:

@@ -18,7 +18,7 @@ from fmea.cli import main as fmea_main
 from fmea.ratings import TABLES, load_ap_table, load_rating_table
 from fmea.report import build_report
 from fmea.sensitivity import rank_correlations
-from fmea.worksheet import criticality, mission_probability, severity_class
+from fmea.worksheet import NOT_RATED, criticality, mission_probability, severity_class
 from sims.campaign.schema import parse_campaign
 from sims.parameters import InputError
 from sims.stats import clopper_pearson_interval, wilson_interval
@@ -49,6 +49,7 @@ fmea:
   item: test actuator
   function: follow the demand
   mission_time_h: 1000
+  false_alarm_limit: 0.5  # the standard rows' healthy set has 1 false alarm in 6; the gate's own tests lower it
 {extra}"""
 FAMILIES = ["contamination_friction", "spool_sticking", "spring_loss", "leakage", "decalibration"]
 
@@ -154,26 +155,28 @@ def test_single_fault_row_hand_computed(report):
     (r,) = rows_of(report, "leakage")
     assert r["evidence_basis"] == ev.SINGLE
     assert (r["variants"], r["effect_variants"], r["detected_variants"]) == (10, 4, 3)
-    # O: 1 - exp(-1e-5 * 0.4 * 1000) = 0.0039920 -> band [2e-3, 1e-2) -> 6
-    assert r["_p_mission"] == pytest.approx(1 - math.exp(-4e-3), rel=1e-12)
+    # O rates the cause: 1 - exp(-1e-5 * 1000) = 0.0099502 -> band [2e-3, 1e-2) -> 6
+    assert r["_p_cause"] == pytest.approx(1 - math.exp(-1e-2), rel=1e-12)
     assert r["O"] == 6
     # D: 3 of 4 = 0.75 -> band [0.6, 0.8) -> 6
     assert r["_p_detect"] == 0.75 and r["D"] == 6
     assert (r["S"], r["RPN"]) == (6, 216)
     assert r["AP"] == "M"  # S 4-6, O 6-7, D 5-6
     assert r["_ci"] == pytest.approx((0.1682, 0.6873), abs=5e-5)
-    # MIL-STD-1629A: Cm = 0.4 * 1 * 1e-5 * 1000
-    assert r["_cm"] == pytest.approx(4e-3, rel=1e-12)
+    # MIL-STD-1629A: Cm = beta alpha lambda_p t = 0.4 * (1e-5 / 5.6e-5) * 5.6e-5 * 1000 (tracking: S 6, class III)
+    (cm,) = report.criticality[report.criticality.family == "leakage"].to_dict("records")
+    assert cm["class"] == "III marginal" and cm["cm"] == pytest.approx(4e-3, rel=1e-12)
+    assert cm["alpha"] == pytest.approx(1e-5 / 5.6e-5, rel=1e-12)
 
 
 def test_zero_failures_row(report):
     (r,) = rows_of(report, "spring_loss")
-    assert r["row_kind"] == "no effect"
+    # zero effects in 5 variants: not exercised, never O 1 (issue 18); the 0-of-5 evidence is still shown
+    assert r["row_kind"] == "not exercised" and r["failure_effect"] == NOT_RATED and NOT_RATED in r["note"]
     assert (r["variants"], r["effect_variants"]) == (5, 0)
     assert r["_p_effect"] == 0.0 and r["_ci"][1] == pytest.approx(wilson_interval(0, 5)[1])
-    assert r["O"] == 1 and r["S"] is None and r["D"] is None and r["AP"] == ""
-    # the interval end: 1 - exp(-1e-6 * 0.4345 * 1000) = 4.3e-4 -> O 4
-    assert r["O_ci95"] == "1-4"
+    assert r["O"] is None and r["S"] is None and r["D"] is None and r["AP"] == ""
+    assert r["_ci"][0] == 0.0 and r["p_effect_ci95"].startswith("[0, ")  # not 1.39e-17
 
 
 def test_one_variant_row(report):
@@ -195,9 +198,9 @@ def test_all_failures_multi_fault_fallback(report):
 
 def test_not_exercised_row_has_no_numbers(report):
     (r,) = rows_of(report, "contamination_friction")
-    assert r["row_kind"] == "not exercised" and "not exercised" in r["note"]
+    assert r["row_kind"] == "not exercised" and NOT_RATED in r["note"]
     assert all(r[k] in ("", None) for k in ("S", "O", "D", "RPN", "AP", "p_effect", "p_detect"))
-    ws = report.worksheet[report.worksheet.failure_mode.str.startswith("contamination_friction")]
+    ws = report.worksheet[report.worksheet.family == "contamination_friction"]
     assert ws.O.isna().all() and ws.p_effect.eq("").all()
 
 
@@ -205,9 +208,9 @@ def test_several_effects_give_a_row_each_and_a_worst_effect_row(tmp_path):
     rows = [variant({"leakage": 0.5}, tracking=True, exceed=2.0, pos_alarm=1.0),
             variant({"leakage": 0.6}, offset=True), variant({"leakage": 0.1})]
     rep = build_report(write_results(tmp_path / "r", rows), make_figures=False)
-    kinds = [(r["criterion"], r["row_kind"], r["S"], r["effect_variants"]) for r in rows_of(rep, "leakage")]
-    assert kinds == [("tracking", "effect", 6, 1), ("offset", "effect", 4, 1), ("any", "all effects", 6, 2)]
-    worst = rows_of(rep, "leakage")[2]
+    kinds = {r["criterion"]: (r["row_kind"], r["S"], r["effect_variants"]) for r in rows_of(rep, "leakage")}
+    assert kinds == {"tracking": ("effect", 6, 1), "offset": ("effect", 4, 1), "any": ("all effects", 6, 2)}
+    (worst,) = [r for r in rows_of(rep, "leakage") if r["criterion"] == "any"]
     # detection of "any": variant 1 alarmed at 1 s before its 2 s exceedance; variant 2 never alarmed
     assert (worst["detected_variants"], worst["D"]) == (1, 7)
 
@@ -215,8 +218,9 @@ def test_several_effects_give_a_row_each_and_a_worst_effect_row(tmp_path):
 def test_baseline_and_false_alarms(report):
     b = report.baseline.set_index("quantity")
     assert b.loc["P(tracking violated | no fault)", "k"] == 0 and b.loc["P(tracking violated | no fault)", "n"] == 6
-    fa = b.loc["P(alarm | no fault, no criterion violated) (false alarms)"]
-    assert (fa.k, fa.n) == (1, 6)
+    fa = b.loc["P(position_deviation alarms | no fault, no criterion violated) (false alarms)"]
+    assert (fa.k, fa.n) == (1, 6) and fa.verdict.startswith("credited")  # 1/6 <= the fixture's limit 0.5
+    assert b.loc["P(pressure_band alarms | no fault, no criterion violated) (false alarms)", "k"] == 0
 
 
 def test_mission_probability_and_criticality_formulas():
@@ -230,8 +234,10 @@ def test_mission_probability_and_criticality_formulas():
 def test_rating_tables_band_edges():
     occ = load_rating_table(TABLES / "occurrence_aiag_fmea4.csv", "occurrence")
     det = load_rating_table(TABLES / "detection_monitor_coverage.csv", "detection")
-    assert [occ.rate(p) for p in (0.0, 9.99e-7, 1e-6, 1e-5, 1e-4, 5e-4, 2e-3, 1e-2, 2e-2, 5e-2, 0.1, 1.0)] == \
-        [1, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 10]
+    # FMEA-4 rates <= 0.001 per thousand (1e-6) as 2; rating 1 is elimination by prevention, never a probability
+    assert [occ.rate(p) for p in (0.0, 9.99e-7, 1e-6, 9.99e-6, 1e-5, 1e-4, 5e-4, 2e-3, 1e-2, 2e-2, 5e-2, 0.1, 1.0)] == \
+        [2, 2, 2, 2, 3, 4, 5, 6, 7, 8, 9, 10, 10]
+    assert 1 not in occ.ratings
     assert [det.rate(p) for p in (0.0, 0.019, 0.02, 0.2, 0.4, 0.6, 0.8, 0.9, 0.97, 0.99, 0.999, 1.0)] == \
         [10, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 1]
     assert occ.rate(math.nan) is None
@@ -376,7 +382,7 @@ def test_incomplete_campaign_is_marked(tmp_path):
     assert "INCOMPLETE campaign: 26 of 100 variants" in page
     assert "**INCOMPLETE campaign: 26 of 100 variants.**" in (out / "report.md").read_text()
     ws = pd.read_csv(out / "worksheet.csv")
-    assert ws.loc[ws.failure_mode.str.startswith("leakage"), "RPN"].tolist() == [216]
+    assert ws.loc[ws.family == "leakage", "RPN"].tolist() == [216]
     assert {p.name for p in (out / "figures").iterdir()} >= {"criticality_matrix.png", "tornado.png", "fragility_leakage.png"}
 
 

@@ -11,6 +11,7 @@ a list of ``BenchTest`` (docs/campaigns.md, "Test programmes").
 """
 from __future__ import annotations
 
+import datetime
 import difflib
 import hashlib
 import json
@@ -222,6 +223,8 @@ class Fault:
     onset: Onset
     options: tuple = ()  # names of the family's options switched on (sims.faults.FaultFamily.options), e.g. ("jam",)
     occurrence_per_hour: float | None = None  # prior rate for the FMEA report (optional here)
+    occurrence_error_factor: float | None = None  # lognormal error factor of that rate (95th / 50th percentile)
+    occurrence_source: str = ""  # where the rate comes from (handbook, field data, "assumed: ...")
 
 
 @dataclass(frozen=True)
@@ -236,6 +239,8 @@ class Criterion:
     severity: int | None
     text: str
     test: str = ""  # the programme test whose metric it judges ("" in a single-profile campaign)
+    ftti_s: float | None = None  # fault-tolerant time interval after the fault's onset (for the FMEA's detection)
+    reaction_s: float = 0.0  # the system's reaction time after an alarm (it must end within the FTTI)
 
     @property
     def column(self) -> str:
@@ -400,9 +405,11 @@ class Campaign:
 TOP_KEYS = ("name", "description", "model", "parameters", "profile", "tests", "duration", "solver", "samples", "seed",
             "sampling", "chunk_size", "tolerances", "faults", "criteria", "monitors", "output", "include", "fmea")
 TEST_KEYS = ("name", "profile", "duration", "solver", "monitors")  # a test of a programme: its own run settings
-CRITERION_KEYS = ("name", "metric", "op", "threshold", "abs", "effect", "severity")  # + test, in a programme
+CRITERION_KEYS = ("name", "metric", "op", "threshold", "abs", "effect", "severity", "ftti_s", "reaction_s")  # + test, in a programme
 SOLVER_KEYS = ("rtol", "atol", "dt")  # dt: a fixed step instead of error control (comparisons)
-FMEA_KEYS = ("item", "function", "mission_time_h", "occurrence_table", "detection_table", "action_priority_table")
+FMEA_KEYS = ("item", "function", "mission_time_h", "exposure_time_h", "exposure", "false_alarm_limit", "team", "date",
+             "revision", "occurrence_table", "detection_table", "action_priority_table")
+EXPOSURES = ("design_life", "proof_test_interval")  # what fmea.exposure_time_h is (docs/fmea.md)
 
 
 def _test_run(spec: dict, where: _Where, model) -> dict:
@@ -599,7 +606,8 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
             hint = f" (did you mean '{close[0]}'?)" if close else f" (valid: {', '.join(model.fault_families)})"
             raise w.error(f"unknown fault family{hint}")
         option_names = tuple(sorted({o.name for f in FAMILIES.values() for o in f.options}))
-        fspec = _mapping(fspec, w, ("probability", "severity", "onset", *option_names, "occurrence_per_hour"), ("probability", "severity"))
+        fspec = _mapping(fspec, w, ("probability", "severity", "onset", *option_names, "occurrence_per_hour",
+                                       "occurrence_error_factor", "occurrence_source"), ("probability", "severity"))
         prob = _number(fspec["probability"], w / "probability")
         if not 0.0 <= prob <= 1.0:
             raise (w / "probability").error(f"must be between 0 and 1, got {prob:g}")
@@ -626,7 +634,13 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         occ = fspec.get("occurrence_per_hour")
         if occ is not None:
             occ = _number(occ, w / "occurrence_per_hour", 0.0, 1.0)
-        faults[family] = Fault(family, prob, sev, onset, tuple(options), occ)
+        error_factor = fspec.get("occurrence_error_factor")
+        if error_factor is not None:
+            error_factor = _number(error_factor, w / "occurrence_error_factor", 1.0, 1e3)
+        source = fspec.get("occurrence_source", "")
+        if not isinstance(source, str):
+            raise (w / "occurrence_source").error("must be text")
+        faults[family] = Fault(family, prob, sev, onset, tuple(options), occ, error_factor, source.strip())
 
     criteria = []
     seen = set()
@@ -674,16 +688,34 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         if not isinstance(absolute, bool):
             raise (w / "abs").error("must be true or false")
         rule = f"{'|' + metric + '|' if absolute else metric} {op} {cspec['threshold']}"
+        ftti = cspec.get("ftti_s")
+        if ftti is not None:
+            ftti = _number(ftti, w / "ftti_s", 0.0, 1e6, strict_low=True)
+        reaction = _number(cspec.get("reaction_s", 0.0), w / "reaction_s", 0.0, 1e6)
         criteria.append(Criterion(cname, metric, op, thr, per_stroke, absolute, cspec["effect"].strip(), sev, rule,
-                                  test["name"]))
+                                  test["name"], ftti, reaction))
 
     bench_tests = [BenchTest(t["name"], t["prof_name"], t["prof_settings"], t["profile"].duration_s, t["solver"],
                              *_monitors(t, model, [c for c in criteria if c.test == t["name"]]))
                    for t in tests]
 
     fmea = _mapping(spec.get("fmea") or {}, where / "fmea", FMEA_KEYS)
-    if "mission_time_h" in fmea:
-        _number(fmea["mission_time_h"], where / "fmea" / "mission_time_h", 0.0, 1e7, strict_low=True)
+    for key in ("mission_time_h", "exposure_time_h"):
+        if key in fmea:
+            _number(fmea[key], where / "fmea" / key, 0.0, 1e7, strict_low=True)
+    if "mission_time_h" in fmea and "exposure_time_h" in fmea:
+        raise (where / "fmea" / "exposure_time_h").error("give exposure_time_h or the older mission_time_h, not both")
+    if "exposure" in fmea and fmea["exposure"] not in EXPOSURES:
+        raise (where / "fmea" / "exposure").error(f"must be one of {', '.join(EXPOSURES)}, got {fmea['exposure']!r}")
+    if "exposure" in fmea and "exposure_time_h" not in fmea:
+        raise (where / "fmea" / "exposure").error("names what exposure_time_h is: give exposure_time_h too")
+    if "false_alarm_limit" in fmea:
+        _number(fmea["false_alarm_limit"], where / "fmea" / "false_alarm_limit", 0.0, 1.0)
+    for key in ("team", "date", "revision"):  # header of the FMEA form; YAML reads 2026-12-16 as a date, 3 as a number
+        if key in fmea:
+            if isinstance(fmea[key], bool) or not isinstance(fmea[key], (str, int, float, datetime.date)):
+                raise (where / "fmea" / key).error("must be text")
+            fmea[key] = str(fmea[key])
     for key in ("item", "function", "occurrence_table", "detection_table", "action_priority_table"):
         if key in fmea and not isinstance(fmea[key], str):
             raise (where / "fmea" / key).error("must be a file path" if key.endswith("_table") else "must be text")
