@@ -55,20 +55,22 @@ def not_exercised(r) -> list[str]:
 
 def summary(r) -> dict:
     """The first screen: AP counts, the top risks, what the bench does not test."""
-    rated = [x for x in r.rows if x.get("AP")]
+    # the chain rows only: an "any of" row restates its cause's effect rows and would count them twice
+    rated = [x for x in r.rows if x.get("AP") and x["row_kind"] == "effect"]
     counts = {ap: sum(1 for x in rated if x["AP"] == ap) for ap in ("H", "M", "L")}
     top = pd.DataFrame([{"AP": x["AP"], "RPN": x["RPN"], "S": x["S"], "O": x["O"], "D": x["D"], "cause": x["family"],
                          "effect": x["failure_effect"], "component": x["component"]} for x in rated[:5]],
                        columns=["AP", "RPN", "S", "O", "D", "cause", "effect", "component"])
     no_credit = [m for m in r.ctx.monitors if m not in r.ctx.credited]
+    unchecked = [m for m in r.ctx.monitors if not r.ctx.false_alarm[m].n]
     return {"counts": counts, "top": top, "not_exercised": not_exercised(r), "untested_functions": r.untested_functions,
-            "no_credit": no_credit}
+            "no_credit": no_credit, "unchecked": unchecked}
 
 
 def summary_lines(r) -> list[str]:
     s = summary(r)
     c = s["counts"]
-    lines = [f"Action Priority: {c['H']} high, {c['M']} medium, {c['L']} low ({sum(c.values())} rated rows, "
+    lines = [f"Action Priority: {c['H']} high, {c['M']} medium, {c['L']} low ({sum(c.values())} rated cause x effect rows, "
              f"{len(s['not_exercised'])} causes not rated)"]
     if s["not_exercised"]:
         lines.append("NOT EXERCISED, NOT RATED (no test trips a criterion with these causes): " + ", ".join(s["not_exercised"]))
@@ -76,6 +78,9 @@ def summary_lines(r) -> list[str]:
         lines.append("functions no criterion judges: " + "; ".join(s["untested_functions"]))
     if s["no_credit"]:
         lines.append("monitors without detection credit (false alarms above the limit): " + ", ".join(s["no_credit"]))
+    if s["unchecked"]:
+        lines.append("monitors credited without a false-alarm check (no healthy variant in the campaign): "
+                     + ", ".join(s["unchecked"]))
     return lines
 
 

@@ -389,7 +389,7 @@ def build_worksheet(frame: pd.DataFrame, ctx: Context) -> list[dict]:
                 r["variants"] = 0
                 why = "no variant carries this fault"
             r.update(row_key=_key(family, ""), failure_effect=NOT_RATED, failure_mode=NOT_RATED, row_kind="not exercised",
-                     S=None, O=None, D=None, RPN=None, AP="", AP_check="", D_ci95="", p_detect="", p_detect_ci95="",
+                     S=None, O=None, O_range="", D=None, RPN=None, AP="", AP_check="", D_ci95="", p_detect="", p_detect_ci95="",
                      severity_class="", detection_rule="", S_note="",
                      note="; ".join(x for x in (f"{NOT_RATED}: {why}", extra) if x))
             rows.append(r)

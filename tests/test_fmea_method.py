@@ -1,0 +1,304 @@
+"""The FMEA method of issue 18, rule by rule, on small hand-built result sets with hand-computed expectations:
+exclusive-mode criticality (Cr <= sum lambda T), not exercised is not rated, the coverage matrix, detection within
+the fault-tolerant time interval and the false-alarm gate, O of the cause with its error factor and exposure,
+the actions merge, the form's order and names, the summary and ``fmea diff``."""
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import pandas as pd
+import pytest
+
+import test_fmea as tf
+from fmea import evidence as ev
+from fmea.cli import main as fmea_main
+from fmea.report import build_report
+from fmea.worksheet import NOT_RATED, Function, coverage_matrix, parse_functions
+from sims.campaign.schema import parse_campaign
+from sims.parameters import InputError
+from sims.stats import wilson_interval
+from test_fmea import INF, rows_of, standard_rows, variant, write_results
+
+RATES = {"contamination_friction": 2e-5, "spool_sticking": 5e-6, "spring_loss": 1e-6, "leakage": 1e-5, "decalibration": 2e-5}
+T_H = 1000.0
+
+
+def campaign_with(monkeypatch, *edits: tuple[str, str]) -> None:
+    """The shared synthetic campaign with text edits (each old text must be in it)."""
+    text = tf.CAMPAIGN
+    for old, new in edits:
+        assert old in text, old
+        text = text.replace(old, new)
+    monkeypatch.setattr(tf, "CAMPAIGN", text)
+
+
+def report_of(tmp_path, rows, **kw):
+    return build_report(write_results(tmp_path / "res", rows), make_figures=False, **kw)
+
+
+# --- 1. criticality, MIL-STD-1629A with exclusive modes ---------------------------------------------------------
+
+
+def test_cr_cannot_exceed_the_expected_fault_count(tmp_path):
+    # every family, alone, in 2 variants that violate BOTH criteria (tracking S 6, offset S 4: both class III).
+    # Summing one Cm per effect (the old report) gives 2 sum(lambda t) = 0.112; counted once at the worst effect,
+    # beta = 1 for each family and Cr(III) = sum(lambda t) = 5.6e-5 * 1000 = 0.056 exactly.
+    rows = [variant({f: 0.5}, tracking=True, offset=True, exceed=1.0) for f in RATES for _ in range(2)]
+    rep = report_of(tmp_path, rows)
+    c = rep.criticality
+    assert set(c["class"]) == {"III marginal"} and len(c) == 5
+    assert c.alpha.sum() == pytest.approx(1.0, rel=1e-12)
+    assert c.beta.tolist() == [1.0] * 5
+    expected = sum(RATES.values()) * T_H
+    assert rep.expected_faults == pytest.approx(0.056, rel=1e-12)
+    assert c.cm.sum() == pytest.approx(expected, rel=1e-12)
+    assert c.cm.sum() <= rep.expected_faults * (1 + 1e-12)
+    for f, lam in RATES.items():
+        assert c.set_index("family").loc[f, "cm"] == pytest.approx(lam * T_H, rel=1e-12)
+
+
+def test_cr_counts_each_fault_at_its_worst_effect(tmp_path, monkeypatch):
+    # offset made class II (S 7): a leakage variant with both effects counts once, in class II, not in III.
+    campaign_with(monkeypatch, ('effect: "steady offset", severity: 4', 'effect: "steady offset", severity: 7'))
+    rows = [variant({"leakage": 0.5}, tracking=True, offset=True, exceed=1.0),  # worst: offset (II)
+            variant({"leakage": 0.5}, tracking=True, exceed=1.0),  # III
+            variant({"leakage": 0.5}), variant({"leakage": 0.5})]  # none
+    c = report_of(tmp_path, rows).criticality.set_index("class")
+    # beta = 1/4 in each class; Cm = 0.25 * 1e-5 * 1000 = 2.5e-3
+    assert c.loc["II critical", "k"] == 1 and c.loc["III marginal", "k"] == 1
+    assert c.loc["II critical", "cm"] == pytest.approx(2.5e-3, rel=1e-12)
+    assert c.cm.sum() == pytest.approx(5e-3, rel=1e-12) and c.cm.sum() <= 1e-5 * T_H
+    # the bound: beta's Wilson bounds x the rate (no error factor: the rate itself)
+    lo, hi = wilson_interval(1, 4)
+    assert (c.loc["II critical", "lo"], c.loc["II critical", "hi"]) == pytest.approx((lo * 1e-2, hi * 1e-2), rel=1e-12)
+
+
+# --- 2. not exercised is not rated; coverage; untested functions -------------------------------------------------
+
+
+def test_zero_effects_is_not_exercised_never_o1(tmp_path):
+    rep = report_of(tmp_path, standard_rows())
+    (r,) = rows_of(rep, "spring_loss")
+    assert (r["O"], r["S"], r["D"], r["AP"]) == (None, None, None, "")
+    assert r["failure_effect"] == NOT_RATED and r["row_key"] == "spring_loss/none"
+    assert "spring_loss" in rep_banner(rep) and "contamination_friction" in rep_banner(rep)
+
+
+def rep_banner(rep) -> str:
+    from fmea.render import to_html
+    page = to_html(rep)
+    start = page.index("<div class='banner'>NOT EXERCISED, NOT RATED")
+    return page[start:page.index("</div>", start)]
+
+
+def test_coverage_matrix_hand_computed(tmp_path):
+    rep = report_of(tmp_path, standard_rows())
+    cov = rep.coverage.set_index("family")
+    col = "consecutive_ramps: P(effect)"
+    # leakage present in 10 alone + 3 with sticking (ok; the 4th failed numerically): 4 + 3 with an effect -> 7/13
+    assert cov.loc["leakage", "variants with the fault"] == 13 and cov.loc["leakage", col] == f"{7 / 13:.3g}"
+    assert cov.loc["spring_loss", col] == "0" and cov.loc["contamination_friction", col] == "not run"
+
+
+def test_coverage_matrix_per_test_of_a_programme():
+    frame = pd.DataFrame([variant({"spring_loss": 0.5}, tracking=True), variant({"spring_loss": 0.9}),
+                          variant({"leakage": 0.5}, offset=True), variant({})])
+    crit = [SimpleNamespace(name="tracking", test="ramps"), SimpleNamespace(name="offset", test="trip")]
+    ctx = SimpleNamespace(tests=[("ramps", "consecutive_ramps"), ("trip", "trip"), ("step", "step")], criteria=crit)
+    cov = coverage_matrix(frame, ctx).set_index("family")
+    assert cov.loc["spring_loss", "ramps: P(effect)"] == "0.5" and cov.loc["spring_loss", "trip: P(effect)"] == "0"
+    assert cov.loc["leakage", "trip: P(effect)"] == "1" and cov.loc["leakage", "step: P(effect)"] == "no criterion"
+
+
+def test_functions_without_a_criterion_are_flagged(tmp_path):
+    names = ["tracking", "offset", "slow_trip"]
+    assert parse_functions("follow the demand", names) == [Function("follow the demand", tuple(names))]
+    got = parse_functions("position the valve [tracking, offset]; close on trip [slow_trip]; hold on loss of signal", names)
+    assert got == [Function("position the valve", ("tracking", "offset")), Function("close on trip", ("slow_trip",)),
+                   Function("hold on loss of signal", ())]
+    assert parse_functions("a [nothing_known]", names) == [Function("a", ())]
+    rep = report_of(tmp_path, standard_rows())
+    assert rep.untested_functions == []  # one function, no brackets: every criterion judges it
+
+
+# --- 3. detection within the fault-tolerant time interval; the false-alarm gate ----------------------------------
+
+
+@pytest.mark.parametrize("ftti, reaction, detected", [(1.0, 0.0, True), (0.1, 0.0, False), (1.0, 0.3, False)])
+def test_ftti_detection(tmp_path, monkeypatch, ftti, reaction, detected):
+    # onset 0 s, tracking violated at 0.5 s, alarm at 0.75 s (0.25 s after the violation):
+    # detected when 0.75 + reaction <= 0 + FTTI
+    campaign_with(monkeypatch, ('effect: "position deviates", severity: 6',
+                                f'effect: "position deviates", severity: 6, ftti_s: {ftti}, reaction_s: {reaction}'))
+    rep = report_of(tmp_path, [variant({"leakage": 0.5}, tracking=True, exceed=0.5, pos_alarm=0.75)])
+    (r,) = rows_of(rep, "leakage")
+    assert r["detected_variants"] == int(detected)
+    assert r["D"] == (1 if detected else 10)
+    assert f"FTTI {ftti:g} s" in r["detection_rule"]
+
+
+def test_ftti_without_it_the_alarm_must_precede_the_violation(tmp_path):
+    rep = report_of(tmp_path, [variant({"leakage": 0.5}, tracking=True, exceed=0.5, pos_alarm=0.75)])
+    (r,) = rows_of(rep, "leakage")
+    assert r["detected_variants"] == 0 and "no FTTI stated" in r["detection_rule"]
+
+
+def test_ftti_counts_from_the_earliest_onset():
+    frame = pd.DataFrame([variant({"leakage": 0.5, "decalibration": 0.5})])
+    frame["fault_leakage_onset_s"] = 2.0
+    frame["fault_decalibration_onset_s"] = 1.0
+    onset = ev.onset_time(frame, ev.families(frame))
+    assert onset.tolist() == [1.0]
+    assert ev.detected_within_ftti(onset + 0.9, 0.1, onset, 1.0).tolist() == [True]
+    assert ev.detected_within_ftti(onset + 0.9, 0.2, onset, 1.0).tolist() == [False]
+
+
+def test_false_alarm_gate(tmp_path, monkeypatch):
+    # 1 false alarm (position) in 6 healthy variants = 0.167 > 0.1: the position monitor earns no credit, and
+    # leakage's 3 position-alarm detections of 4 go: D from 0 of 4 = 10. The pressure monitor (0 of 6) keeps it.
+    campaign_with(monkeypatch, ("false_alarm_limit: 0.5", "false_alarm_limit: 0.1"))
+    rep = report_of(tmp_path, standard_rows())
+    assert rep.ctx.credited == ["pressure_band"]
+    (r,) = rows_of(rep, "leakage")
+    assert (r["detected_variants"], r["D"]) == (0, 10)
+    assert "NO CREDIT" in r["detection_controls"] and "false alarms 1/6" in r["detection_controls"]
+    b = rep.baseline.set_index("quantity")
+    fa = b.loc["P(position_deviation alarms | no fault, no criterion violated) (false alarms)"]
+    assert (fa.k, fa.n) == (1, 6) and fa.verdict.startswith("NO CREDIT")
+
+
+def test_false_alarm_limit_default_and_strict_keys(tmp_path, monkeypatch):
+    campaign_with(monkeypatch, ("  false_alarm_limit: 0.5  #", "  #"))
+    rep = report_of(tmp_path, standard_rows())
+    assert rep.ctx.false_alarm_limit == 0.01 and "position_deviation" not in rep.ctx.credited
+    base = tf.CAMPAIGN.format(samples=1, chunk=1, extra="")
+    for old, new, message in [
+        ("severity: 6}", "severity: 6, ftti_s: -1}", "ftti_s"),
+        ("severity: 6}", "severity: 6, reaction: 1}", "unknown key"),
+        ("mission_time_h: 1000", "mission_time_h: 1000\n  exposure_time_h: 10", "not both"),
+        ("mission_time_h: 1000", "exposure_time_h: 10\n  exposure: overhaul", "exposure"),
+        ("occurrence_per_hour: 1.0e-5}", "occurrence_per_hour: 1.0e-5, occurrence_error_factor: 0.5}", "occurrence_error_factor"),
+    ]:
+        with pytest.raises(InputError, match=message):
+            parse_campaign(base.replace(old, new, 1), tmp_path / "c.yaml")
+
+
+# --- 4. occurrence of the cause --------------------------------------------------------------------------------
+
+
+def test_o_rates_the_cause_with_its_error_factor(tmp_path, monkeypatch):
+    campaign_with(monkeypatch, ("occurrence_per_hour: 1.0e-5}",
+                                'occurrence_per_hour: 1.0e-5, occurrence_error_factor: 3, occurrence_source: "assumed: seal wear, OREDA-like"}'))
+    rows = [variant({"leakage": 0.5}, tracking=True, offset=(i == 0), exceed=1.0) for i in range(4)] + \
+        [variant({"leakage": 0.1}) for _ in range(6)]
+    rep = report_of(tmp_path, rows)
+    leak = rows_of(rep, "leakage")
+    # one O for the cause on every row: 1 - exp(-1e-5 * 1000) = 0.00995 -> 6; band [1e-5/3, 3e-5] x 1000 h:
+    # 1 - exp(-3.33e-3) = 3.33e-3 -> 6, 1 - exp(-3e-2) = 0.0296 -> 8
+    assert {r["O"] for r in leak} == {6} and {r["O_range"] for r in leak} == {"6-8"}
+    assert {r["lambda_source"] for r in leak} == {"assumed: seal wear, OREDA-like"}
+    assert {r["lambda_error_factor"] for r in leak} == {"3"}
+    assert leak[0]["p_cause"] == f"{1 - math.exp(-1e-2):.3g}"
+    # Cm's bound carries the rate's band: beta (tracking, class III: 4 of 10) hi x 3e-5 x 1000
+    (c,) = rep.criticality.to_dict("records")
+    assert c["hi"] == pytest.approx(wilson_interval(4, 10)[1] * 3e-5 * T_H, rel=1e-12)
+    assert c["lo"] == pytest.approx(wilson_interval(4, 10)[0] * 1e-5 / 3 * T_H, rel=1e-12)
+    # no error factor: the row says the uncertainty is not carried
+    assert "no occurrence_error_factor" in rows_of(report_of(tmp_path / "b", [variant({"decalibration": 1.0}, tracking=True, exceed=1.0)]),
+                                                   "decalibration")[0]["note"]
+
+
+def test_exposure_time_named(tmp_path, monkeypatch):
+    campaign_with(monkeypatch, ("mission_time_h: 1000", "exposure_time_h: 2000\n  exposure: proof_test_interval"))
+    rep = report_of(tmp_path, standard_rows())
+    (r,) = rows_of(rep, "leakage")
+    assert r["O"] == 7  # 1 - exp(-1e-5 * 2000) = 0.0198
+    from fmea.render import header_lines
+    assert any("exposure time 2000 h (proof-test interval)" in x for x in header_lines(rep))
+
+
+# --- 5. the DFMEA form -----------------------------------------------------------------------------------------
+
+
+def test_form_columns_names_and_order(tmp_path, monkeypatch):
+    campaign_with(monkeypatch, ("mission_time_h: 1000", "mission_time_h: 1000\n  team: A. Engineer, B. Reviewer\n"
+                                                        "  date: 2026-12-16\n  revision: 3"))
+    rep = report_of(tmp_path, standard_rows())
+    (r,) = rows_of(rep, "leakage")
+    assert r["failure_mode"] == "largest tracking error > 4 % stroke"  # human name; the identifier in the note
+    assert "metric tracking_error_max_m" in r["note"]
+    assert r["failure_effect"] == "position deviates" and r["failure_cause"].startswith("leakage: wear of the piston seal")
+    assert r["component"] == "piston seal and spool lands" and r["subsystem"] == "actuator (model st_lp)"
+    assert r["item"] == "test actuator" and r["prevention_controls"].startswith("none stated")
+    assert r["S_note"] == "tracking: typed in"
+    aps = [x["AP"] for x in rep.rows]
+    order = {"H": 0, "M": 1, "L": 2, "": 3}
+    keys = [(order[x["AP"]], -(x["RPN"] or 0)) for x in rep.rows]
+    assert keys == sorted(keys) and aps[-1] == ""
+    from fmea.render import header_lines
+    assert header_lines(rep)[0] == "team: A. Engineer, B. Reviewer; date: 2026-12-16; revision: 3"
+
+
+def test_actions_merge(tmp_path):
+    actions = tmp_path / "actions.yaml"
+    actions.write_text("leakage/tracking:\n  recommended_action: trend the seal leakage at each proof test\n"
+                       "  responsibility: J. Smith\n  target_date: 2027-03-31\n  status: open\n  revised: {O: 3, D: 4}\n")
+    rep = report_of(tmp_path, standard_rows(), actions=actions)
+    (r,) = rows_of(rep, "leakage")
+    assert (r["responsibility"], r["target_date"], r["status"]) == ("J. Smith", "2027-03-31", "open")
+    # revised S stays 6; S 4-6 x O 2-3 x D 2-4 -> L
+    assert (r["revised_S"], r["revised_O"], r["revised_D"], r["revised_AP"]) == (6, 3, 4, "L")
+    assert rep.worksheet.set_index("row_key").loc["leakage/tracking", "revised_O"] == 3
+
+
+@pytest.mark.parametrize("text, message", [
+    ("leakage/tracking:\n  owner: me\n", "leakage/tracking.owner: unknown key"),
+    ("leakage/tracking:\n  revised: {X: 1}\n", "leakage/tracking.revised.X: unknown key"),
+    ("leakage/tracking:\n  status: done\n", "leakage/tracking.status: must be one of"),
+    ("leakage/nowhere:\n  status: open\n", "leakage/nowhere: no worksheet row has this key"),
+])
+def test_actions_strict_one_line_exit_2(tmp_path, capsys, text, message):
+    actions = tmp_path / "actions.yaml"
+    actions.write_text(text)
+    folder = write_results(tmp_path / "res", standard_rows())
+    assert fmea_main(["report", str(folder), "--out", str(tmp_path / "out"), "--actions", str(actions)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and str(actions) in err and message in err, err
+
+
+# --- 6. the first screen and fmea diff -------------------------------------------------------------------------
+
+
+def test_summary_counts_and_top_risks(tmp_path):
+    from fmea.render import summary, summary_lines
+    rep = report_of(tmp_path, standard_rows())
+    s = summary(rep)
+    # leakage/tracking M (S6 O6 D6), decalibration/tracking M (S6 O7 D10), spool_sticking/offset L (S4 O6 D1)
+    assert s["counts"] == {"H": 0, "M": 2, "L": 1}
+    assert s["top"].cause.tolist() == ["decalibration", "leakage", "spool_sticking"]
+    assert s["not_exercised"] == ["contamination_friction", "spring_loss"]
+    assert summary_lines(rep)[0].startswith("Action Priority: 0 high, 2 medium, 1 low (3 rated cause x effect rows, 2 causes")
+
+
+def test_fmea_diff(tmp_path, capsys):
+    old, new = tmp_path / "old", tmp_path / "new"
+    assert fmea_main(["report", str(write_results(tmp_path / "r1", standard_rows())), "--out", str(old), "--format", "csv"]) == 0
+    rows = [r for r in standard_rows() if r["fault_decalibration_present"] is False]  # decalibration no longer run
+    rows += [variant({"spring_loss": 1.0}, offset=True)]  # spring loss now trips the offset criterion
+    actions = tmp_path / "a.yaml"
+    actions.write_text("leakage/tracking:\n  status: completed\n  revised: {D: 2}\n")
+    assert fmea_main(["report", str(write_results(tmp_path / "r2", rows)), "--out", str(new), "--format", "csv",
+                      "--actions", str(actions)]) == 0
+    capsys.readouterr()
+    assert fmea_main(["diff", str(old), str(new / "worksheet.csv")]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    # O: 1 - exp(-1e-6 * 1000) = 1.0e-3 -> 5; no alarm: D 10; S 4-6 x O 4-5 x D 7-10 -> M
+    assert "+ spring_loss/offset (AP M, S/O/D 4/5/10)" in lines
+    assert "- spring_loss/none (AP -, S/O/D -/-/-)" in lines
+    assert any(x.startswith("- decalibration/tracking (AP M, S/O/D 6/7/10)") for x in lines)
+    leak = next(x for x in lines if x.startswith("~ leakage/tracking: "))
+    assert "revised_D - -> 2" in leak and "status - -> completed" in leak
+    assert fmea_main(["diff", str(old), str(old)]) == 0
+    assert capsys.readouterr().out.strip() == "no change"
+    assert fmea_main(["diff", str(old), str(tmp_path / "nowhere")]) == 2
