@@ -16,13 +16,13 @@ SHOWN = ["component", "function", "failure_effect", "failure_mode", "failure_cau
          "detection_controls", "S", "O", "D", "AP", "RPN", "recommended_action", "responsibility", "target_date", "status",
          "revised_S", "revised_O", "revised_D", "revised_AP", "note"]
 # The evidence behind each rating (a second table under the form).
-SHOWN_EVIDENCE = ["row_key", "evidence_basis", "variants", "effect_variants", "p_effect", "p_effect_ci95", "lambda_per_h",
+SHOWN_EVIDENCE = ["row_key", "cause_detail", "evidence_basis", "variants", "effect_variants", "p_effect", "p_effect_ci95", "lambda_per_h",
                   "lambda_error_factor", "lambda_source", "p_cause", "O_range", "detected_variants", "p_detect",
                   "p_detect_ci95", "D_ci95", "detection_rule", "S_note"]
 HEADINGS = {"failure_effect": "failure effect (FE)", "failure_mode": "failure mode (FM)", "failure_cause": "failure cause (FC)",
             "prevention_controls": "prevention controls", "detection_controls": "detection controls",
             "recommended_action": "recommended action", "target_date": "target date", "revised_S": "rev. S",
-            "revised_O": "rev. O", "revised_D": "rev. D", "revised_AP": "rev. AP", "row_key": "row",
+            "revised_O": "rev. O", "revised_D": "rev. D", "revised_AP": "rev. AP", "row_key": "row", "cause_detail": "cause in the model",
             "effect_variants": "with effect", "p_effect": "P(effect|fault)", "p_effect_ci95": "95 % CI",
             "lambda_per_h": "lambda /h", "lambda_error_factor": "EF", "lambda_source": "lambda source",
             "p_cause": "P(cause in exposure)", "O_range": "O over lambda band", "p_detect": "P(detect|effect)",

@@ -60,7 +60,7 @@ FORM_COLUMNS = [
     "revised_S", "revised_O", "revised_D", "revised_AP",
 ]
 EVIDENCE_COLUMNS = [
-    "family", "criterion", "row_kind", "evidence_basis", "variants", "effect_variants", "p_effect", "p_effect_ci95",
+    "family", "criterion", "row_kind", "cause_detail", "evidence_basis", "variants", "effect_variants", "p_effect", "p_effect_ci95",
     "lambda_per_h", "lambda_error_factor", "lambda_source", "exposure_h", "p_cause", "O_range",
     "detected_variants", "p_detect", "p_detect_ci95", "D_ci95", "detection_rule", "severity_class", "S_note", "AP_check", "note",
 ]
@@ -263,15 +263,23 @@ def monitor_credit(frame: pd.DataFrame, ctx: Context, fams: list[str]) -> None:
     ctx.credited = [m for m in ctx.monitors if not ctx.false_alarm[m].n or ctx.false_alarm[m].p <= ctx.false_alarm_limit]
 
 
-def detection_controls_text(ctx: Context) -> str:
+MONITOR_NAMES = {"position_deviation": "position-deviation alarm", "pressure_band": "secondary-pressure band check"}
+
+
+def detection_controls_text(ctx: Context, brief: bool = False) -> str:
+    """The monitors with their false-alarm rates and credit; ``brief``: the form's cell (settings in the header)."""
     if not ctx.monitors:
         return "none declared"
     parts = []
     for m in ctx.monitors:
         fa = ctx.false_alarm.get(m)
-        rate = f"false alarms {fa.k}/{fa.n}" if fa is not None and fa.n else "false alarms not measured (no healthy variant)"
+        measured = fa is not None and fa.n
+        rate = f"false alarms {fa.k}/{fa.n}" if measured else "false alarms not measured (no healthy variant)"
         credit = "" if m in ctx.credited else f", NO CREDIT (above the {ctx.false_alarm_limit:g} limit)"
-        parts.append(f"{ctx.monitor_text.get(m, m)} [{rate}{credit}]")
+        if brief:
+            parts.append(MONITOR_NAMES.get(m, m) + ("" if m in ctx.credited else f" (NO CREDIT: {rate})"))
+        else:
+            parts.append(f"{ctx.monitor_text.get(m, m)} [{rate}{credit}]")
     return " + ".join(parts)
 
 
@@ -347,17 +355,17 @@ def rate_effect(frame: pd.DataFrame, ctx: Context, family: str, mask: np.ndarray
 def _base_row(ctx: Context, family: str) -> dict:
     fault = ctx.faults.get(family)
     cause = f"{family}: " + (FAMILIES[family].mechanism if family in FAMILIES else family.replace("_", " "))
-    if family in ctx.mode_text:
-        cause += f"; in this model: {ctx.mode_text[family]}"
+    detail = f"in this model: {ctx.mode_text[family]}" if family in ctx.mode_text else ""
     if fault is not None:
         sev = fault.severity
         sev_text = (f"{sev.params['low']:g}" if sev.kind == "uniform" and sev.params["low"] == sev.params["high"]
                     else f"{sev.kind} {', '.join(f'{k} {v:g}' for k, v in sev.params.items())}")
-        cause += f" (injected: severity {sev_text}, onset {fault.onset.description})"
+        detail += f" (injected: severity {sev_text}, onset {fault.onset.description})"
     row = dict.fromkeys(WORKSHEET_COLUMNS, "")
     row.update(item=ctx.item, subsystem=f"actuator (model {ctx.model})", component=COMPONENTS.get(family, "not mapped"),
-               function=ctx.function, failure_cause=cause, family=family, criterion="", row_kind="",
-               prevention_controls="none stated (O credits no prevention)", detection_controls=detection_controls_text(ctx))
+               function=ctx.function, failure_cause=cause, cause_detail=detail.strip(), family=family, criterion="", row_kind="",
+               prevention_controls="none stated (O credits no prevention)",
+               detection_controls=detection_controls_text(ctx, brief=True))
     return row
 
 
