@@ -113,9 +113,13 @@ def onset_time(frame: pd.DataFrame, fams: list[str]) -> np.ndarray:
 
 def detected_within_ftti(alarm_s: np.ndarray, reaction_s: float, onset_s: np.ndarray, ftti_s: float) -> np.ndarray:
     """Detected when the alarm and the system's reaction are complete within the fault-tolerant time interval
-    that starts at the fault's onset: alarm + reaction <= onset + FTTI (ISO 26262-1 FTTI; IEC 61508 process
-    safety time)."""
-    return alarm_s + reaction_s <= onset_s + ftti_s
+    that starts at the fault's onset: onset <= alarm and alarm + reaction <= onset + FTTI (ISO 26262-1 FTTI;
+    IEC 61508 process safety time).
+
+    An alarm before the onset is not caused by this fault (a tolerance, or in a programme an earlier test):
+    it does not count. The results keep only each monitor's first alarm, so a later alarm inside the window
+    is then invisible and the detection rate is a lower bound (docs/fmea.md)."""
+    return (alarm_s >= onset_s) & (alarm_s + reaction_s <= onset_s + ftti_s)
 
 
 def alarm_time(frame: pd.DataFrame, monitors: list[str]) -> np.ndarray:

@@ -64,7 +64,7 @@ def summary(r) -> dict:
     no_credit = [m for m in r.ctx.monitors if m not in r.ctx.credited]
     unchecked = [m for m in r.ctx.monitors if not r.ctx.false_alarm[m].n]
     return {"counts": counts, "top": top, "not_exercised": not_exercised(r), "untested_functions": r.untested_functions,
-            "no_credit": no_credit, "unchecked": unchecked}
+            "no_credit": no_credit, "unchecked": unchecked, "no_ftti": [c.name for c in r.ctx.criteria if c.ftti_s is None]}
 
 
 def summary_lines(r) -> list[str]:
@@ -78,6 +78,9 @@ def summary_lines(r) -> list[str]:
         lines.append("functions no criterion judges: " + "; ".join(s["untested_functions"]))
     if s["no_credit"]:
         lines.append("monitors without detection credit (false alarms above the limit): " + ", ".join(s["no_credit"]))
+    if s["no_ftti"]:
+        lines.append("criteria without ftti_s (detection falls back to 'alarm at or before the violation'): "
+                     + ", ".join(s["no_ftti"]))
     if s["unchecked"]:
         lines.append("monitors credited without a false-alarm check (no healthy variant in the campaign): "
                      + ", ".join(s["unchecked"]))
