@@ -117,9 +117,20 @@ def detected_within_ftti(alarm_s: np.ndarray, reaction_s: float, onset_s: np.nda
     IEC 61508 process safety time).
 
     An alarm before the onset is not caused by this fault (a tolerance, or in a programme an earlier test):
-    it does not count. The results keep only each monitor's first alarm, so a later alarm inside the window
-    is then invisible and the detection rate is a lower bound (docs/fmea.md)."""
+    it does not count. The results keep only each monitor's first alarm (per test, in a programme), so a later
+    alarm inside the window is then invisible and the detection rate is a lower bound (docs/fmea.md)."""
     return (alarm_s >= onset_s) & (alarm_s + reaction_s <= onset_s + ftti_s)
+
+
+def alarm_time_in_test(frame: pd.DataFrame, test: str, monitors: list[str]) -> np.ndarray:
+    """First alarm of any of ``monitors`` within programme test ``test``, on that test's own clock (the
+    ``metric_<test>.<alarm metric>`` columns; inf = none). ``monitors``: those the test declares and that earn
+    credit; a test's column of a monitor it does not declare holds the kernel's default band, never used."""
+    t = np.full(len(frame), np.inf)
+    for m in monitors:
+        col = f"metric_{test}.{MONITOR_COLUMNS[m][len('metric_'):]}"
+        t = np.minimum(t, frame[col].to_numpy(dtype=float))
+    return np.where(np.isnan(t), np.inf, t)
 
 
 def alarm_time(frame: pd.DataFrame, monitors: list[str]) -> np.ndarray:

@@ -53,6 +53,11 @@ def not_exercised(r) -> list[str]:
     return [row["family"] for row in r.rows if row["row_kind"] == "not exercised"]
 
 
+def _healthy_failures(r) -> list[str]:
+    rows = r.baseline[r.baseline.quantity.str.endswith("violated | no fault)") & (r.baseline.k > 0)]
+    return [f"{q[2:-len(' violated | no fault)')]} {k}/{n}" for q, k, n in zip(rows.quantity, rows.k, rows.n)]
+
+
 def summary(r) -> dict:
     """The first screen: AP counts, the top risks, what the bench does not test."""
     # the chain rows only: an "any of" row restates its cause's effect rows and would count them twice
@@ -64,7 +69,7 @@ def summary(r) -> dict:
     no_credit = [m for m in r.ctx.monitors if m not in r.ctx.credited]
     unchecked = [m for m in r.ctx.monitors if not r.ctx.false_alarm[m].n]
     return {"counts": counts, "top": top, "not_exercised": not_exercised(r), "untested_functions": r.untested_functions,
-            "no_credit": no_credit, "unchecked": unchecked, "no_ftti": [c.name for c in r.ctx.criteria if c.ftti_s is None]}
+            "no_credit": no_credit, "unchecked": unchecked, "healthy_fail": _healthy_failures(r), "no_ftti": [c.name for c in r.ctx.criteria if c.ftti_s is None]}
 
 
 def summary_lines(r) -> list[str]:
@@ -78,6 +83,9 @@ def summary_lines(r) -> list[str]:
         lines.append("functions no criterion judges: " + "; ".join(s["untested_functions"]))
     if s["no_credit"]:
         lines.append("monitors without detection credit (false alarms above the limit): " + ", ".join(s["no_credit"]))
+    if s["healthy_fail"]:
+        lines.append("criteria that fault-free variants violate (tolerances alone; P(effect | fault) does not isolate the "
+                     "fault): " + ", ".join(s["healthy_fail"]))
     if s["no_ftti"]:
         lines.append("criteria without ftti_s (detection falls back to 'alarm at or before the violation'): "
                      + ", ".join(s["no_ftti"]))

@@ -66,8 +66,9 @@ def _columns(folder: Path, manifest: dict) -> list[str]:
     if not chunks:
         raise InputError(f"{folder}: no finished chunks yet (no results to report)")
     names = pq.ParquetFile(folder / chunks[0][1]["file"]).schema_arrow.names
+    per_test_alarms = tuple("." + m[len("metric_"):] for m in ev.MONITOR_COLUMNS.values())  # metric_<test>.<alarm>
     keep = [n for n in names if n in ("variant", "failed", "status") or n.startswith(("param_", "fault_", "fail_"))
-            or n in NEEDED_METRICS]
+            or n in NEEDED_METRICS or (n.startswith("metric_") and n.endswith(per_test_alarms))]
     for n in ("status", "failed", *NEEDED_METRICS):
         if n not in names:
             raise InputError(f"{folder / chunks[0][1]['file']}: column {n} missing (not a results file of sims run?)")

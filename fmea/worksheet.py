@@ -133,8 +133,8 @@ class Context:
     tests: list = field(default_factory=list)  # (test name, profile) in programme order; ("", profile) for one profile
     # criterion -> when a whole-test criterion counts as violated: the end of its test on the programme's clock
     criterion_end_s: dict = field(default_factory=dict)
-    # criterion -> programme time at which its test starts (a fault's onset is on each test's own clock)
-    criterion_start_s: dict = field(default_factory=dict)
+    # programme test -> the monitors it declares (a criterion's FTTI detection reads its own test's alarms)
+    test_monitors: dict = field(default_factory=dict)
     credited: list = field(default_factory=list)  # monitors that pass the false-alarm gate (set by build_worksheet)
     false_alarm: dict = field(default_factory=dict)  # monitor -> ev.Proportion on healthy variants
 
@@ -160,7 +160,6 @@ def context_from_campaign(c, occurrence: RatingTable, detection: RatingTable, ap
     starts = c.test_start_s
     length = {t.name: t.duration_s for t in c.tests}
     ends = {x.name: (starts[x.test] + length[x.test] if x.test else c.duration_s) for x in c.criteria}
-    begins = {x.name: (starts[x.test] if x.test else 0.0) for x in c.criteria}
     f = c.fmea
     if "exposure_time_h" in f:
         exposure, name = f["exposure_time_h"], EXPOSURE_NAMES.get(f.get("exposure", ""), "exposure time (not named)")
@@ -174,7 +173,8 @@ def context_from_campaign(c, occurrence: RatingTable, detection: RatingTable, ap
                    team=f.get("team", ""), date=f.get("date", ""), revision=f.get("revision", ""),
                    functions=parse_functions(str(f.get("function", c.description or "")), [x.name for x in c.criteria]),
                    mode_text=dict(model.fault_effects), metric_units={m[0]: m[1] for m in model.metrics},
-                   tests=[(t.name, t.profile) for t in c.tests], criterion_end_s=ends, criterion_start_s=begins)
+                   tests=[(t.name, t.profile) for t in c.tests], criterion_end_s=ends,
+                   test_monitors={t.name: [m for m in ev.MONITOR_COLUMNS if m in t.monitors] for t in c.tests if t.name})
 
 
 def cause_probability(rate_per_hour: float, exposure_h: float) -> float:
@@ -292,8 +292,10 @@ def detected_variants(frame: pd.DataFrame, ctx: Context, names: list[str], onset
         c = crit[name]
         hit = ev.violated(frame, name)
         if c.ftti_s is not None:
-            start = ctx.criterion_start_s.get(name, 0.0)
-            ok = ev.detected_within_ftti(alarm_s, c.reaction_s, onset_s + start, c.ftti_s)
+            # onsets are on each test's own clock: a programme's criterion reads its own test's alarms
+            alarm = alarm_s if not c.test else ev.alarm_time_in_test(
+                frame, c.test, [m for m in ctx.test_monitors.get(c.test, []) if m in ctx.credited])
+            ok = ev.detected_within_ftti(alarm, c.reaction_s, onset_s, c.ftti_s)
             rules.append(f"{name}: alarm + reaction {c.reaction_s:g} s within FTTI {c.ftti_s:g} s of the onset")
         else:
             vt = ev.violation_time(frame, name, name == ctx.tracking_criterion, ctx.criterion_end_s.get(name, ctx.duration_s))

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from types import SimpleNamespace
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -156,23 +157,15 @@ def test_ftti_counts_from_the_earliest_onset():
     assert ev.detected_within_ftti(onset - 0.1, 0.0, onset, 1.0).tolist() == [False]
 
 
-def test_ftti_in_a_programme_counts_from_the_criterion_tests_start(tmp_path, monkeypatch):
-    # a fault's onset is on each test's own clock; Context.criterion_start_s (the criterion's test start on the
-    # programme clock, from Campaign.test_start_s) shifts it. Here tracking is moved onto a test starting at 20 s.
-    campaign_with(monkeypatch, ('effect: "position deviates", severity: 6',
-                                'effect: "position deviates", severity: 6, ftti_s: 1.0'))
-    rows = [variant({"leakage": 0.5}, tracking=True, exceed=0.5, pos_alarm=0.75)]
-    folder = write_results(tmp_path / "res", rows)
-    from fmea import report as rp
-    real = rp.context_from_campaign
-
-    def shifted(*a):
-        ctx = real(*a)
-        ctx.criterion_start_s = {"tracking": 20.0, "offset": 20.0}  # as if tracking were judged on a second test
-        return ctx
-    monkeypatch.setattr(rp, "context_from_campaign", shifted)
-    (r,) = rows_of(build_report(folder, make_figures=False), "leakage")
-    assert r["detected_variants"] == 0  # the alarm at 0.75 s came before that test (onset 20 s on its clock)
+def test_ftti_in_a_programme_reads_the_criterion_tests_own_alarms():
+    # a programme's fault onset is on each test's own clock, and so are the per-test alarm columns
+    # metric_<test>.position_alarm_time_s; the test's undeclared monitors (here pressure_band) are never read.
+    frame = pd.DataFrame({"metric_step.position_alarm_time_s": [0.4, INF, 2.0],
+                          "metric_step.pressure_alarm_time_s": [INF, 0.1, INF]})
+    alarm = ev.alarm_time_in_test(frame, "step", ["position_deviation"])
+    assert alarm.tolist() == [0.4, INF, 2.0]
+    # onset 0 s, FTTI 1 s, reaction 0.5 s: 0.4 + 0.5 <= 1 detected; none; 2.0 too late
+    assert ev.detected_within_ftti(alarm, 0.5, np.zeros(3), 1.0).tolist() == [True, False, False]
 
 
 def test_false_alarm_gate(tmp_path, monkeypatch):
