@@ -232,13 +232,17 @@ def failure_mode_text(criterion, ctx: Context) -> str:
     """The criterion in words: what the actuator does wrong (human metric name; identifier in the note)."""
     name = METRIC_NAMES.get(criterion.metric, criterion.metric.replace("_", " "))
     rule = criterion.text.replace(criterion.metric, name)
+    unit = ctx.metric_units.get(criterion.metric, "")
+    if not criterion.per_stroke and unit not in ("", "1"):
+        rule += f" {unit}"
     on = f" on test {criterion.test}" if criterion.test else ""
     return f"{rule}{on}"
 
 
-def functions_of(ctx: Context, criterion: str) -> str:
-    judged = [f.text for f in ctx.functions if criterion in f.criteria]
-    return "; ".join(judged) if judged else ctx.function
+def functions_of(ctx: Context, criteria: list[str]) -> str:
+    """The functions any of ``criteria`` judges (all declared functions for a row no criterion names)."""
+    judged = [f.text for f in ctx.functions if any(c in f.criteria for c in criteria)]
+    return "; ".join(judged or [f.text for f in ctx.functions])
 
 
 def cause_occurrence(ctx: Context, family: str) -> dict:
@@ -365,7 +369,7 @@ def _base_row(ctx: Context, family: str) -> dict:
         detail += f" (injected: severity {sev_text}, onset {fault.onset.description})"
     row = dict.fromkeys(WORKSHEET_COLUMNS, "")
     row.update(item=ctx.item, subsystem=f"actuator (model {ctx.model})", component=COMPONENTS.get(family, "not mapped"),
-               function=ctx.function, failure_cause=cause, cause_detail=detail.strip(), family=family, criterion="", row_kind="",
+               function=functions_of(ctx, []), failure_cause=cause, cause_detail=detail.strip(), family=family, criterion="", row_kind="",
                prevention_controls="none stated (O credits no prevention)",
                detection_controls=detection_controls_text(ctx, brief=True))
     return row
@@ -408,12 +412,13 @@ def build_worksheet(frame: pd.DataFrame, ctx: Context) -> list[dict]:
             r = dict(base, **rate_effect(frame, ctx, family, mask, [name], alarm_s, onset_s))
             c = crit[name]
             r.update(row_key=_key(family, name), failure_effect=c.effect, failure_mode=failure_mode_text(c, ctx),
-                     function=functions_of(ctx, name), criterion=name, row_kind="effect")
+                     function=functions_of(ctx, [name]), criterion=name, row_kind="effect")
             r["note"] = "; ".join(x for x in (f"criterion {name}: metric {c.metric}", r["note"], extra) if x)
             rows.append(r)
         if len(effects) > 1:
             r = dict(base, **rate_effect(frame, ctx, family, mask, effects, alarm_s, onset_s))
             r.update(row_key=_key(family, ev.ANY_EFFECT), failure_mode="any of: " + ", ".join(effects),
+                     function=functions_of(ctx, effects),
                      criterion=ev.ANY_EFFECT, row_kind="all effects",
                      failure_effect="worst of: " + "; ".join(crit[x].effect for x in effects))
             r["note"] = "; ".join(x for x in (r["note"], "failure-chain row of the cause: the worst effect decides S", extra) if x)

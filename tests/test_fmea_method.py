@@ -123,6 +123,20 @@ def test_functions_without_a_criterion_are_flagged(tmp_path):
     assert rep.untested_functions == []  # one function, no brackets: every criterion judges it
 
 
+def test_each_row_names_the_functions_its_criterion_judges(tmp_path, monkeypatch):
+    campaign_with(monkeypatch, ("function: follow the demand",
+                                'function: "follow the demand [tracking]; hold the position [offset]; close on trip"'))
+    rep = report_of(tmp_path, standard_rows())
+    assert rep.untested_functions == ["close on trip"]
+    assert rows_of(rep, "leakage")[0]["function"] == "follow the demand"
+    (sticking,) = rows_of(rep, "spool_sticking")
+    assert sticking["function"] == "hold the position"
+    assert sticking["failure_mode"] == "|steady-state position error| > 0.001 m"  # the metric's unit added
+    assert rows_of(rep, "spring_loss")[0]["function"] == "follow the demand; hold the position; close on trip"
+    from fmea.render import summary_lines
+    assert "functions no criterion judges: close on trip" in summary_lines(rep)
+
+
 # --- 3. detection within the fault-tolerant time interval; the false-alarm gate ----------------------------------
 
 
