@@ -94,6 +94,7 @@ def _evidence_table(frame: pd.DataFrame, ctx: Context, fams: list[str], alarm_s:
     """Per family and criterion (and 'any'): counts, P(effect | fault), P(detected | effect), intervals."""
     rows = []
     names = [c.name for c in ctx.criteria]
+    onset_s = ev.onset_time(frame, fams)
     for family in fams:
         mask, basis, n_numerics = ev.evidence_set(frame, family, fams)
         for crit in names + ([ev.ANY_EFFECT] if len(names) > 1 else []):
@@ -103,7 +104,7 @@ def _evidence_table(frame: pd.DataFrame, ctx: Context, fams: list[str], alarm_s:
                              "p_effect": "not exercised", "p_effect_ci95": "", "detected_variants": 0, "p_detect": "",
                              "p_detect_ci95": "", "numerics_failed": n_numerics})
                 continue
-            r = rate_effect(frame, ctx, family, mask, group, alarm_s)
+            r = rate_effect(frame, ctx, family, mask, group, alarm_s, onset_s)
             rows.append({"family": family, "criterion": crit, "basis": basis, "variants": r["variants"],
                          "effect_variants": r["effect_variants"], "p_effect": r["p_effect"], "p_effect_ci95": r["p_effect_ci95"],
                          "detected_variants": r["detected_variants"],

@@ -138,10 +138,6 @@ class Context:
     credited: list = field(default_factory=list)  # monitors that pass the false-alarm gate (set by build_worksheet)
     false_alarm: dict = field(default_factory=dict)  # monitor -> ev.Proportion on healthy variants
 
-    @property
-    def mission_time_h(self) -> float | None:  # the older name, kept for readers of the report
-        return self.exposure_time_h
-
 
 def context_from_campaign(c, occurrence: RatingTable, detection: RatingTable, ap: ActionPriorityTable) -> Context:
     """A Context from a parsed ``sims.campaign.schema.Campaign``."""
@@ -310,11 +306,10 @@ def detected_variants(frame: pd.DataFrame, ctx: Context, names: list[str], onset
 
 
 def rate_effect(frame: pd.DataFrame, ctx: Context, family: str, mask: np.ndarray, names: list[str], alarm_s: np.ndarray,
-                onset_s: np.ndarray | None = None) -> dict:
-    """Ratings and evidence of ``family`` causing any of the criteria ``names`` (one name: one effect)."""
+                onset_s: np.ndarray) -> dict:
+    """Ratings and evidence of ``family`` causing any of the criteria ``names`` (one name: one effect).
+    ``alarm_s``: the credited monitors' first alarm (``ev.alarm_time``); ``onset_s``: ``ev.onset_time``."""
     crit = {c.name: c for c in ctx.criteria}
-    if onset_s is None:
-        onset_s = ev.onset_time(frame, ev.families(frame))
     eff = np.zeros(len(frame), dtype=bool)
     for name in names:
         eff |= ev.violated(frame, name)
