@@ -330,3 +330,49 @@ def test_fmea_diff(tmp_path, capsys):
     assert fmea_main(["diff", str(old), str(old)]) == 0
     assert capsys.readouterr().out.strip() == "no change"
     assert fmea_main(["diff", str(old), str(tmp_path / "nowhere")]) == 2
+
+
+# --- a real (tiny) programme run ---------------------------------------------------------------------------------
+
+
+def test_programme_run_ftti_from_each_tests_own_alarms(tmp_path):
+    """campaigns/programme_demo.yaml, 40 variants, with FTTIs added: each criterion's detection equals the rule
+    computed by hand from its own test's alarm columns, and the trip test (no monitor declared) detects nothing."""
+    from pathlib import Path
+    from sims.campaign.run import run_campaign
+    from sims.campaign.schema import load_campaign
+    from sims.results import load
+    text = (Path(__file__).resolve().parents[1] / "campaigns" / "programme_demo.yaml").read_text()
+    text = text.replace("severity: 6}", "severity: 6, ftti_s: 3.0, reaction_s: 0.2}").replace(
+        "severity: 5}", "severity: 5, ftti_s: 2.0}").replace("severity: 10}", "severity: 10, ftti_s: 2.5}")
+    path = tmp_path / "prog.yaml"
+    path.write_text(text)
+    out = tmp_path / "res"
+    run_campaign(load_campaign(path, samples=40, output=out), log=lambda m: None)
+    frame = load(out)
+    rep = build_report(out, make_figures=False)
+    assert [c for c in rep.coverage.columns if c.endswith("P(effect)")] == ["ramps: P(effect)", "step: P(effect)", "trip: P(effect)"]
+    fams = ev.families(frame)
+    onset = ev.onset_time(frame, fams)
+    checked = set()
+    for r in rep.rows:
+        if r["row_kind"] != "effect":
+            continue
+        mask, _basis, _ = ev.evidence_set(frame, r["family"], fams)
+        hit = mask & ev.violated(frame, r["criterion"])
+        test, ftti, reaction = {"tracking": ("ramps", 3.0, 0.2), "offset": ("ramps", None, 0.0),
+                                "slow_step": ("step", 2.0, 0.0), "slow_trip": ("trip", 2.5, 0.0)}[r["criterion"]]
+        if ftti is None:
+            continue
+        monitors = {"ramps": ["position_deviation", "pressure_band"], "step": ["position_deviation"], "trip": []}[test]
+        alarm = np.full(len(frame), np.inf)
+        for m in monitors:
+            column = {"position_deviation": "position_alarm_time_s", "pressure_band": "pressure_alarm_time_s"}[m]
+            alarm = np.minimum(alarm, frame[f"metric_{test}.{column}"].to_numpy(dtype=float))
+        alarm = np.where(np.isnan(alarm), np.inf, alarm)
+        by_hand = int(((alarm >= onset) & (alarm + reaction <= onset + ftti))[hit].sum())
+        assert r["detected_variants"] == by_hand, r["row_key"]
+        checked.add(r["criterion"])
+        if test == "trip":
+            assert r["detected_variants"] == 0 and r["D"] == 10
+    assert checked == {"tracking", "slow_step", "slow_trip"}  # every test's rule met at least once (seeded run)
