@@ -5,6 +5,7 @@ the actions merge, the form's order and names, the summary and ``fmea diff``."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -16,8 +17,10 @@ from fmea import evidence as ev
 from fmea.cli import main as fmea_main
 from fmea.report import build_report
 from fmea.worksheet import NOT_RATED, Function, coverage_matrix, parse_functions
-from sims.campaign.schema import parse_campaign
+from sims.campaign.run import run_campaign
+from sims.campaign.schema import load_campaign, parse_campaign
 from sims.parameters import InputError
+from sims.results import load
 from sims.stats import wilson_interval
 from test_fmea import INF, rows_of, standard_rows, variant, write_results
 
@@ -338,10 +341,6 @@ def test_fmea_diff(tmp_path, capsys):
 def test_programme_run_ftti_from_each_tests_own_alarms(tmp_path):
     """campaigns/programme_demo.yaml, 40 variants, with FTTIs added: each criterion's detection equals the rule
     computed by hand from its own test's alarm columns, and the trip test (no monitor declared) detects nothing."""
-    from pathlib import Path
-    from sims.campaign.run import run_campaign
-    from sims.campaign.schema import load_campaign
-    from sims.results import load
     text = (Path(__file__).resolve().parents[1] / "campaigns" / "programme_demo.yaml").read_text()
     text = text.replace("severity: 6}", "severity: 6, ftti_s: 3.0, reaction_s: 0.2}").replace(
         "severity: 5}", "severity: 5, ftti_s: 2.0}").replace("severity: 10}", "severity: 10, ftti_s: 2.5}")
