@@ -42,12 +42,15 @@ faults:
     severity: {dist: uniform, low: 0.0, high: 1.0}
     onset: at_start
     occurrence_per_hour: 3.0e-5
+# Thresholds above the healthy population (issue 16): with the spool flow forces the healthy valve lags
+# 4.8 % of stroke on the 10 mm/s ramps (p99 5.2 % with the tolerances), so tracking is judged at 6 % and the
+# position-deviation monitor bands at 5.5 % (they were 4 % and 3.5 %: every healthy variant failed, README).
 criteria:
-  - {name: tracking, metric: tracking_error_max_m, op: ">", threshold: 4 % stroke, effect: "valve position deviates from demand (steam-flow control error)", severity: 6}
+  - {name: tracking, metric: tracking_error_max_m, op: ">", threshold: 6 % stroke, effect: "valve position deviates from demand (steam-flow control error)", severity: 6}
   - {name: hunting, metric: limit_cycle_reversals, op: ">", threshold: 3, effect: "limit cycle at hold (speed/load oscillation)", severity: 5}
   - {name: offset, metric: steady_state_error_m, abs: true, op: ">", threshold: 2 % stroke, effect: "steady position offset (miscalibrated steam flow)", severity: 4}
 monitors:
-  position_deviation: {band: 3.5 % stroke, delay_s: 0.3}
+  position_deviation: {band: 5.5 % stroke, delay_s: 0.3}
   pressure_band: {band_pa: 15000, delay_s: 0.2}
 fmea:
   item: steam-turbine control valve LP oil actuator (st_lp)

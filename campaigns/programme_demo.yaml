@@ -10,12 +10,12 @@ tests:
   - name: ramps
     profile: consecutive_ramps
     monitors:
-      position_deviation: {band: 3.5 % stroke, delay_s: 0.3}
+      position_deviation: {band: 5.5 % stroke, delay_s: 0.3}
       pressure_band: {band_pa: 15000, delay_s: 0.2}
   - name: step
     profile: {name: step, settings: {start: 0.2, end: 0.6, settle_s: 1.0, after_s: 3.0}}
     monitors:
-      position_deviation: {band: 3.5 % stroke, delay_s: 0.3}
+      position_deviation: {band: 5.5 % stroke, delay_s: 0.3}
   - name: trip
     profile: {name: trip, settings: {level: 0.8, settle_s: 1.0, dump_s: 0.05, after_s: 1.5}}
 samples: 240
@@ -34,8 +34,9 @@ faults:
   decalibration: {probability: 0.15, severity: {dist: uniform, low: 0.0, high: 1.0}, onset: at_start, occurrence_per_hour: 3.0e-5}
   trip_dump_failure: {probability: 0.1, severity: {dist: uniform, low: 0.0, high: 1.0}, onset: at_start, occurrence_per_hour: 1.0e-6}
   ih_nozzle_fouling: {probability: 0.1, severity: {dist: uniform, low: 0.0, high: 1.0}, onset: at_start, occurrence_per_hour: 1.0e-5}
+  air_entrainment: {probability: 0.1, severity: {dist: uniform, low: 0.0, high: 1.0}, onset: at_start, occurrence_per_hour: 1.0e-5}
 criteria:
-  - {name: tracking, test: ramps, metric: tracking_error_max_m, op: ">", threshold: 4 % stroke, effect: "valve position deviates from demand (steam-flow control error)", severity: 6}
+  - {name: tracking, test: ramps, metric: tracking_error_max_m, op: ">", threshold: 6 % stroke, effect: "valve position deviates from demand (steam-flow control error)", severity: 6}
   - {name: offset, test: ramps, metric: steady_state_error_m, abs: true, op: ">", threshold: 2 % stroke, effect: "steady position offset (miscalibrated steam flow)", severity: 4}
   - {name: slow_step, test: step, metric: settling_time_s, op: ">", threshold: 1.5, effect: "slow response to a load change (speed deviation)", severity: 5}
   - {name: slow_trip, test: trip, metric: trip_closure_time_s, op: ">", threshold: 0.3, effect: "fail-safe closure too slow (overspeed on load rejection)", severity: 10}

@@ -68,7 +68,10 @@ def cmd_simulate(args) -> int:
         return option.run(model, args)
     overrides = _parse_set(args.set, model.table)
     out = Path(args.out)
-    profile = model.profiles.build_profile(args.profile, duration_s=args.duration, where="--profile")
+    # No --profile: consecutive_ramps where the model has it (the seed's field test), else its first profile.
+    names = model.profiles.PROFILE_NAMES
+    profile_name = args.profile or ("consecutive_ramps" if "consecutive_ramps" in names else names[0])
+    profile = model.profiles.build_profile(profile_name, duration_s=args.duration, where="--profile")
     for name in ("rtol", "atol"):
         v = getattr(args, name)
         if v is not None and not (0 < v < 0.1):
@@ -88,10 +91,12 @@ def cmd_simulate(args) -> int:
             "solver": result.solver.describe(), "overrides": overrides, "known": {model.stroke_parameter: float(result.params[model.table.names.index(model.stroke_parameter), 0])}}
     write_trace(out, result.traces[0], meta)
     m = result.metrics.iloc[0]
-    if "tracking_error_max_m" in m:
+    # The tracking error where it means something for this model and profile, else the model's applicable metrics.
+    if "tracking_error_max_m" in m and model.metric_applicable("tracking_error_max_m", profile) is None:
         summary = f"tracking error max {m.tracking_error_max_m * 1e3:.3f} mm, rms {m.tracking_error_rms_m * 1e3:.3f} mm"
     else:
-        summary = ", ".join(f"{k} {m[k]:.4g}" for k in model.metric_names[:4])
+        shown = [k for k in model.metric_names if model.metric_applicable(k, profile) is None][:4]
+        summary = ", ".join(f"{k} {m[k]:.4g}" for k in shown)
     print(f"wrote {out} ({len(result.traces[0])} samples); {summary}")
     return 0
 
@@ -245,7 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_params)
     p = sub.add_parser("simulate", help="simulate one variant and write a trace in the measured-data format")
     p.add_argument("model")
-    p.add_argument("--profile", default="consecutive_ramps")
+    p.add_argument("--profile", default=None, help="test profile (default: consecutive_ramps, or the model's first)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--duration", type=float, help="test duration [s] (default: the profile's own)")
     p.add_argument("--sample-rate", type=float, default=2000.0, help="trace sample rate [Hz] (default 2000)")

@@ -364,6 +364,14 @@ def test_programme_run_ftti_from_each_tests_own_alarms(tmp_path):
         if ftti is None:
             continue
         monitors = {"ramps": ["position_deviation", "pressure_band"], "step": ["position_deviation"], "trip": []}[test]
+        # the false-alarm gate by hand: a monitor that alarms (anywhere in the programme) on more than the limit
+        # (0.01) of the fault-free, ok variants that fail no criterion earns no credit
+        quiet = (~frame[[f"fault_{f}_present" for f in fams]].astype(bool).any(axis=1) & (frame.status == "ok")
+                 & ~frame.failed.astype(bool)).to_numpy()
+        def false_alarm_rate(m):
+            column = {"position_deviation": "metric_position_alarm_time_s", "pressure_band": "metric_pressure_alarm_time_s"}[m]
+            return np.isfinite(frame[column].to_numpy(dtype=float))[quiet].mean() if quiet.any() else 0.0
+        monitors = [m for m in monitors if false_alarm_rate(m) <= 0.01]
         alarm = np.full(len(frame), np.inf)
         for m in monitors:
             column = {"position_deviation": "position_alarm_time_s", "pressure_band": "pressure_alarm_time_s"}[m]

@@ -232,7 +232,7 @@ def test_summary_and_fmea_report_read_a_programme(runs, tmp_path, capsys):
     out_dir = tmp_path / "report"
     assert fmea_main(["report", str(folder), "--out", str(out_dir)]) == 0
     sheet = pd.read_csv(out_dir / "worksheet.csv")
-    row = sheet[sheet.failure_mode.str.startswith("spring_loss") & (sheet.system_effect == "slow closure")]
+    row = sheet[(sheet.family == "spring_loss") & (sheet.failure_effect == "slow closure")]
     assert len(row) == 1 and n > 0
     # P(slow trip | spring loss alone), from the trip test run on its own
     trip = f["trip"]
