@@ -26,6 +26,7 @@ DEFAULT_TABLES = {
     "occurrence_table": "occurrence_aiag_fmea4.csv",
     "detection_table": "detection_monitor_coverage.csv",
     "action_priority_table": "action_priority_aiag_vda_2019.csv",
+    "severity_table": "severity_turbine_consequence.csv",
 }
 
 
@@ -203,3 +204,60 @@ def resolve_table(key: str, fmea_spec: dict, anchors: list[Path]):
         if c.is_dir():
             raise InputError(f"{c}: is a folder, not a rating table (campaign fmea.{key})")
     raise InputError(f"campaign fmea.{key}: file {name} not found (looked in {', '.join(str(c) for c in candidates)})")
+
+
+@dataclass(frozen=True)
+class SeverityRow:
+    metric: str
+    op: str
+    threshold: float
+    per_stroke: bool
+    severity: int
+    consequence: str
+    reasoning: str
+
+
+@dataclass(frozen=True)
+class SeverityTable:
+    """Severity from the consequence (issue 17): rows (metric, op, threshold) -> S, with the consequence."""
+    rows: tuple
+    source: str
+
+    def severity_of(self, criterion) -> tuple[int, str] | None:
+        """(S, source text) for a criterion: among the rows of its metric and sense whose threshold the
+        criterion's failure set lies beyond (> T with row T' <= T; < T with T' >= T), the highest S."""
+        rising = criterion.op in (">", ">=")
+        best = None
+        for k, r in enumerate(self.rows):
+            if r.metric != criterion.metric or (r.op in (">", ">=")) != rising or r.per_stroke != criterion.per_stroke:
+                continue
+            beyond = r.threshold <= criterion.threshold if rising else r.threshold >= criterion.threshold
+            if beyond and (best is None or r.severity > best[0]):
+                best = (r.severity, f"consequence table row {k + 1}: {r.consequence} ({r.metric} {r.op} "
+                                    f"{_threshold_text(r)}; {self.source})")
+        return best
+
+
+def _threshold_text(r) -> str:
+    return f"{r.threshold * 100:g} % stroke" if r.per_stroke else f"{r.threshold:g}"
+
+
+def load_severity_table(source) -> SeverityTable:
+    """Read and check a consequence severity table (columns metric, op, threshold, S, consequence, reasoning)."""
+    path, text = _text(source)
+    rows, _comments = _read_csv(path, text, ("metric", "op", "threshold", "S", "consequence", "reasoning"))
+    out = []
+    for i, r in enumerate(rows):
+        if r["op"] not in (">", ">=", "<", "<="):
+            raise InputError(f"{path}: op: row {i + 1}: must be one of > >= < <=, got {r['op']!r}")
+        thr = r["threshold"]
+        per_stroke = thr.endswith("% stroke")
+        value = _number(path, i + 1, "threshold", thr[: -len("% stroke")].strip() if per_stroke else thr)
+        sev = int(_number(path, i + 1, "S", r["S"], integer=True))
+        if not 1 <= sev <= 10:
+            raise InputError(f"{path}: S: row {i + 1}: must be 1-10, got {sev}")
+        if not r["metric"] or not r["consequence"]:
+            raise InputError(f"{path}: row {i + 1}: metric and consequence must not be empty")
+        out.append(SeverityRow(r["metric"], r["op"], value / 100.0 if per_stroke else value, per_stroke, sev,
+                               r["consequence"], r["reasoning"]))
+    return SeverityTable(tuple(out), Path(str(source)).name)

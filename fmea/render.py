@@ -133,7 +133,7 @@ METHOD = [
     "Numerically failed variants are excluded and counted."),
     ("Rows: one failure chain each, cause (FC, a fault family) -> mode (FM, a criterion in words) -> effect (FE, the "
     "criterion's effect); sorted by AP, then RPN. A cause whose evidence trips no criterion is NOT EXERCISED, NOT RATED."),
-    "S: the severity the campaign declares for each criterion (criteria[].severity); a row joining several effects takes the worst.",
+    "S: the severity of each criterion, typed in by the campaign (criteria[].severity: N) or derived from the plant consequence (severity: consequence; the consequence table row is in the S note); a row joining several effects takes the worst.",
     ("O rates the cause, one O per family: P(cause within the exposure time) = 1 - exp(-lambda T), lambda = "
     "faults.<family>.occurrence_per_hour (median), T = fmea.exposure_time_h; 'O over lambda band' is O at lambda/EF and lambda*EF "
     "(EF = faults.<family>.occurrence_error_factor, a lognormal's 90 % band). No prevention control is credited."),

@@ -22,7 +22,7 @@ from sims.strict import read_text
 
 from . import evidence as ev
 from . import figures
-from .ratings import load_ap_table, load_rating_table, resolve_table
+from .ratings import load_ap_table, load_rating_table, load_severity_table, resolve_table
 from .sensitivity import inputs, rank_correlations
 from .actions import load_actions, merge_actions
 from .worksheet import (Context, build_worksheet, context_from_campaign, coverage_matrix, criticality_table, rate_effect,
@@ -139,11 +139,13 @@ def build_report(folder: str | Path, make_figures: bool = True, actions: str | P
                          f"weighted variants yet: `sims summary {folder}` prints the estimate")
     frame = load(folder, columns=_columns(folder, manifest))
     campaign, anchors = _campaign(folder, frame, manifest)
-    sources = {k: resolve_table(k, campaign.fmea, anchors) for k in ("occurrence_table", "detection_table", "action_priority_table")}
+    sources = {k: resolve_table(k, campaign.fmea, anchors)
+               for k in ("occurrence_table", "detection_table", "action_priority_table", "severity_table")}
     occurrence = load_rating_table(sources["occurrence_table"], "occurrence")
     detection = load_rating_table(sources["detection_table"], "detection")
     ap = load_ap_table(sources["action_priority_table"])
-    ctx = context_from_campaign(campaign, occurrence, detection, ap)
+    severity = load_severity_table(sources["severity_table"])
+    ctx = context_from_campaign(campaign, occurrence, detection, ap, severity)
     fams = ev.families(frame)
     rows = build_worksheet(frame, ctx)  # also decides which monitors earn credit (ctx.credited)
     alarm_s = ev.alarm_time(frame, ctx.credited)
@@ -167,7 +169,7 @@ def build_report(folder: str | Path, make_figures: bool = True, actions: str | P
         evidence=_evidence_table(frame, ctx, fams, alarm_s), baseline=_baseline(frame, ctx, fams),
         correlations=corr, criticality=crit_table, coverage=coverage_matrix(frame, ctx),
         untested_functions=untested_functions(ctx), expected_faults=expected,
-        tables=[(k, str(v), _sha(v), t.source) for (k, v), t in zip(sources.items(), (occurrence, detection, ap))],
+        tables=[(k, str(v), _sha(v), t.source) for (k, v), t in zip(sources.items(), (occurrence, detection, ap, severity))],
     )
     for family in fams:
         mask, basis, _ = ev.evidence_set(frame, family, fams)

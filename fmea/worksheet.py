@@ -22,6 +22,7 @@ calculations; docs/fmea.md says where each follows its standard and where it ada
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 from dataclasses import dataclass, field
@@ -31,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from sims.faults import FAMILIES
+from sims.parameters import InputError
 from sims.models import get_model
 
 from . import evidence as ev
@@ -139,8 +141,26 @@ class Context:
     false_alarm: dict = field(default_factory=dict)  # monitor -> ev.Proportion on healthy variants
 
 
-def context_from_campaign(c, occurrence: RatingTable, detection: RatingTable, ap: ActionPriorityTable) -> Context:
-    """A Context from a parsed ``sims.campaign.schema.Campaign``."""
+def criteria_with_consequence_severity(criteria: list, table) -> list:
+    """The criteria with ``severity: consequence`` given their S from the consequence table (issue 17; the
+    table's rule: ratings.SeverityTable.severity_of) and its row as their ``severity_source``. A criterion the
+    table has no row for is an error naming it: a severity nobody derived must not be guessed."""
+    out = []
+    for x in criteria:
+        if getattr(x, "severity_source", "typed in") == "consequence":
+            found = table.severity_of(x) if table is not None else None
+            if found is None:
+                raise InputError(f"criterion {x.name}: severity: consequence, but the consequence table "
+                                 f"{getattr(table, 'source', '(none)')} has no row for {x.metric} {x.op} beyond its threshold")
+            x = dataclasses.replace(x, severity=found[0], severity_source=found[1])
+        out.append(x)
+    return out
+
+
+def context_from_campaign(c, occurrence: RatingTable, detection: RatingTable, ap: ActionPriorityTable,
+                          severity_table=None) -> Context:
+    """A Context from a parsed ``sims.campaign.schema.Campaign`` (``severity_table``: the consequence
+    severity table for criteria with ``severity: consequence``)."""
     monitors = [m for m in ev.MONITOR_COLUMNS if m in c.monitors]
     text = {}
     if "position_deviation" in c.monitors:
@@ -162,7 +182,8 @@ def context_from_campaign(c, occurrence: RatingTable, detection: RatingTable, ap
     else:
         exposure, name = f.get("mission_time_h"), "mission time"
     return Context(item=str(f.get("item", c.name)), function=str(f.get("function", c.description or "")), model=c.model,
-                   exposure_time_h=exposure, exposure_name=name, duration_s=c.duration_s, criteria=list(c.criteria),
+                   exposure_time_h=exposure, exposure_name=name, duration_s=c.duration_s,
+                   criteria=criteria_with_consequence_severity(list(c.criteria), severity_table),
                    faults=dict(c.faults), monitors=monitors, monitor_text=text, tracking_criterion=tracking,
                    occurrence=occurrence, detection=detection, ap=ap,
                    false_alarm_limit=float(f.get("false_alarm_limit", DEFAULT_FALSE_ALARM_LIMIT)),

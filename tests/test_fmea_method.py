@@ -383,3 +383,58 @@ def test_programme_run_ftti_from_each_tests_own_alarms(tmp_path):
         if test == "trip":
             assert r["detected_variants"] == 0 and r["D"] == 10
     assert checked == {"tracking", "slow_step", "slow_trip"}  # every test's rule met at least once (seeded run)
+
+
+# ---- severity from the consequence (issue 17) ------------------------------------------------------------
+
+def _criterion(metric, op, threshold, per_stroke=False):
+    from sims.campaign.schema import Criterion
+    return Criterion("c", metric, op, threshold, per_stroke, False, "effect", None, "rule", "", None, 0.0, "consequence")
+
+
+def test_consequence_severity_by_the_table_rule():
+    """The shipped table by hand: a criterion's failure set {peak > 115 %} lies beyond the 110 % row (S 9) but
+    not the 120 % one, so S 9; {peak > 125 %} lies beyond both: S 10; {|offset| > 3 % stroke} beyond the 2 %
+    row: S 4; {overspeed_trip > 0.5}: S 9; a metric the table does not list is refused, naming the criterion."""
+    from fmea.ratings import TABLES, load_severity_table
+    from fmea.worksheet import criteria_with_consequence_severity
+    from sims.parameters import InputError
+    table = load_severity_table(TABLES / "severity_turbine_consequence.csv")
+    cases = [(("peak_speed_pct", ">", 115.0), 9), (("peak_speed_pct", ">", 125.0), 10),
+             (("steady_state_error_m", ">", 0.03, True), 4), (("overspeed_trip", ">", 0.5), 9),
+             (("load_swing_pct", ">", 3.0), 6), (("final_speed_pct", "<", 90.0), 8)]
+    for args, s in cases:
+        (c,) = criteria_with_consequence_severity([_criterion(*args)], table)
+        assert c.severity == s, args
+        assert c.severity_source.startswith("consequence table row")
+    with pytest.raises(InputError, match="criterion c: severity: consequence"):
+        criteria_with_consequence_severity([_criterion("rise_time_s", ">", 1.0)], table)
+    with pytest.raises(InputError, match="criterion c"):  # below every row: nothing the table can vouch for
+        criteria_with_consequence_severity([_criterion("peak_speed_pct", ">", 105.0)], table)
+
+
+def test_consequence_severity_in_a_campaign_and_the_report_says_which_kind(tmp_path):
+    """`severity: consequence` in a campaign file: the report's row carries S from the table and names the
+    row in its S note; a typed-in severity says "typed in"; a bad value is one line naming the key."""
+    text = (Path(__file__).resolve().parents[1] / "campaigns" / "quick.yaml").read_text()
+    text = text.replace('effect: "steady position offset (miscalibrated steam flow)", severity: 4}',
+                        'effect: "steady position offset (miscalibrated steam flow)", severity: consequence}')
+    assert "severity: consequence" in text
+    path = tmp_path / "q.yaml"
+    path.write_text(text)
+    c = load_campaign(path)
+    offset = next(x for x in c.criteria if x.name == "offset")
+    assert offset.severity is None and offset.severity_source == "consequence"
+    out = tmp_path / "res"
+    run_campaign(load_campaign(path, samples=60, output=out), log=lambda m: None)
+    rep = build_report(out, make_figures=False)
+    rows = [r for r in rep.rows if r["row_kind"] == "effect" and r["criterion"] == "offset"]
+    assert rows and all(r["S"] == 4 for r in rows)
+    assert all("consequence table row" in r["S_note"] for r in rows)
+    tracking = [r for r in rep.rows if r["row_kind"] == "effect" and r["criterion"] == "tracking"]
+    assert tracking and all("typed in" in r["S_note"] for r in tracking)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("severity: consequence}", "severity: conseqence}"))
+    from sims.parameters import InputError
+    with pytest.raises(InputError, match=r"criteria\[2\]\.severity: must be an integer 1-10 or 'consequence'"):
+        load_campaign(bad)

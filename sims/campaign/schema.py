@@ -241,6 +241,9 @@ class Criterion:
     test: str = ""  # the programme test whose metric it judges ("" in a single-profile campaign)
     ftti_s: float | None = None  # fault-tolerant time interval after the fault's onset (for the FMEA's detection)
     reaction_s: float = 0.0  # the system's reaction time after an alarm (it must end within the FTTI)
+    # "typed in" (severity: N), "consequence" (severity: consequence: S from the consequence table at report
+    # time, fmea/tables/severity_turbine_consequence.csv or fmea.severity_table), "none" (no severity)
+    severity_source: str = "typed in"
 
     @property
     def column(self) -> str:
@@ -408,7 +411,7 @@ TEST_KEYS = ("name", "profile", "duration", "solver", "monitors")  # a test of a
 CRITERION_KEYS = ("name", "metric", "op", "threshold", "abs", "effect", "severity", "ftti_s", "reaction_s")  # + test, in a programme
 SOLVER_KEYS = ("rtol", "atol", "dt")  # dt: a fixed step instead of error control (comparisons)
 FMEA_KEYS = ("item", "function", "mission_time_h", "exposure_time_h", "exposure", "false_alarm_limit", "team", "date",
-             "revision", "occurrence_table", "detection_table", "action_priority_table")
+             "revision", "occurrence_table", "detection_table", "action_priority_table", "severity_table")
 EXPOSURES = ("design_life", "proof_test_interval")  # what fmea.exposure_time_h is (docs/fmea.md)
 
 
@@ -682,7 +685,12 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
         if not per_stroke:
             _threshold_range(thr, w / "threshold", units.get(metric, ""), profile.duration_s, stroke_max)
         sev = cspec.get("severity")
-        if sev is not None:
+        severity_source = "none" if sev is None else "typed in"
+        if sev == "consequence":  # S from what happens to the plant (the FMEA's consequence table)
+            sev, severity_source = None, "consequence"
+        elif sev is not None:
+            if isinstance(sev, str):
+                raise (w / "severity").error(f"must be an integer 1-10 or 'consequence', got {sev!r}")
             sev = int(_number(sev, w / "severity", 1, 10, integer=True))
         if not isinstance(cspec["effect"], str) or not cspec["effect"].strip():
             raise (w / "effect").error("must be a non-empty text")
@@ -695,7 +703,7 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
             ftti = _number(ftti, w / "ftti_s", 0.0, 1e6, strict_low=True)
         reaction = _number(cspec.get("reaction_s", 0.0), w / "reaction_s", 0.0, 1e6)
         criteria.append(Criterion(cname, metric, op, thr, per_stroke, absolute, cspec["effect"].strip(), sev, rule,
-                                  test["name"], ftti, reaction))
+                                  test["name"], ftti, reaction, severity_source))
 
     bench_tests = [BenchTest(t["name"], t["prof_name"], t["prof_settings"], t["profile"].duration_s, t["solver"],
                              *_monitors(t, model, [c for c in criteria if c.test == t["name"]]))
@@ -718,7 +726,7 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
             if isinstance(fmea[key], bool) or not isinstance(fmea[key], (str, int, float, datetime.date)):
                 raise (where / "fmea" / key).error("must be text")
             fmea[key] = str(fmea[key])
-    for key in ("item", "function", "occurrence_table", "detection_table", "action_priority_table"):
+    for key in ("item", "function", "occurrence_table", "detection_table", "action_priority_table", "severity_table"):
         if key in fmea and not isinstance(fmea[key], str):
             raise (where / "fmea" / key).error("must be a file path" if key.endswith("_table") else "must be text")
 
