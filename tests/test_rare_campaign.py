@@ -19,12 +19,12 @@ from sims.cli import main
 from sims.models import get_model
 from sims.results import load, summary_table
 
-# Not closed (above 5 % of stroke) at the end of a trip test cut 0.133 s after the trip: about 4 % (0.138 s before the secondary oil came from the primary header, issue 16)
+# Not closed (above 5 % of stroke) at the end of a trip test cut 0.126 s after the trip: about 4 % (0.133 s before issue 16's friction and flow forces, 0.138 s before the secondary oil came from the primary header)
 # under these tolerances, so the test can afford a crude reference.
 RARE = """
 name: {name}
 model: st_lp
-profile: {{name: trip, settings: {{level: 0.8, settle_s: 0.3, dump_s: 0.05, after_s: 0.133}}}}
+profile: {{name: trip, settings: {{level: 0.8, settle_s: 0.3, dump_s: 0.05, after_s: 0.126}}}}
 seed: 5
 {sampling}
 tolerances:
