@@ -133,6 +133,7 @@ class Context:
     mode_text: dict = field(default_factory=dict)  # family -> model's description
     metric_units: dict = field(default_factory=dict)
     tests: list = field(default_factory=list)  # (test name, profile) in programme order; ("", profile) for one profile
+    test_models: dict = field(default_factory=dict)  # test name -> (model it runs, the fault families that model has)
     # criterion -> when a whole-test criterion counts as violated: the end of its test on the programme's clock
     criterion_end_s: dict = field(default_factory=dict)
     # programme test -> the monitors it declares (a criterion's FTTI detection reads its own test's alarms)
@@ -191,6 +192,7 @@ def context_from_campaign(c, occurrence: RatingTable, detection: RatingTable, ap
                    functions=parse_functions(str(f.get("function", c.description or "")), [x.name for x in c.criteria]),
                    mode_text=dict(model.fault_effects), metric_units={m[0]: m[1] for m in model.metrics},
                    tests=[(t.name, t.profile) for t in c.tests], criterion_end_s=ends,
+                   test_models={t.name: (t.model or c.model, get_model(t.model or c.model).fault_families) for t in c.tests},
                    test_monitors={t.name: [m for m in ev.MONITOR_COLUMNS if m in t.monitors] for t in c.tests if t.name})
 
 
@@ -498,6 +500,10 @@ def coverage_matrix(frame: pd.DataFrame, ctx: Context) -> pd.DataFrame:
         for test, profile in ctx.tests:
             names = [c.name for c in ctx.criteria if c.test == test]
             label = f"{test or profile}: P(effect)"
+            test_model, modelled = ctx.test_models.get(test, (ctx.model, fams))
+            if family not in modelled:  # the test benches a model without this fault (the actuator out of its plant)
+                row[label] = f"not modelled ({test_model})"
+                continue
             if not names:
                 row[label] = "no criterion"
                 continue

@@ -191,9 +191,7 @@ def cmd_run(args) -> int:
     from .guards import check_campaign
     c = load_campaign(args.file, samples=args.samples, output=args.out)
     check_campaign(c, args.max_memory_gb, args.max_disk_gb)
-    if c.rare is not None and (args.workers is not None or args.scheduler):
-        raise InputError(f"{args.file}: sampling.method {c.rare.method} runs in process; drop --workers/--scheduler")
-    if c.rare is None and (args.workers is not None or args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")):
+    if args.workers is not None or args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"):
         from .campaign.distributed import run_campaign_dask
         manifest = run_campaign_dask(c, workers=args.workers, scheduler=args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"))
     else:

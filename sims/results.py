@@ -182,9 +182,9 @@ def programme_tests(frame: pd.DataFrame) -> list[dict]:
     spec = campaign_of(frame)
     if not isinstance(spec, dict) or not spec.get("tests"):
         return []
-    profiles = get_model(spec["model"]).profiles
     out = []
     for test in spec["tests"]:
+        profiles = get_model(test.get("model", spec["model"])).profiles  # a test may run a model the campaign's embeds
         prof = test["profile"]
         name, settings = (prof, {}) if isinstance(prof, str) else (prof["name"], prof.get("settings") or {})
         out.append({"name": test["name"], "profile": name,

@@ -41,6 +41,8 @@ CAMPAIGNS = {  # campaign file -> --samples (a prefix of the shipped run: varian
     "camless_leakage_spring.yaml": 48,
     "eha_bench_faults.yaml": 48,
     "rare_trip.yaml": None,  # the shipped budget: a subset run needs all its levels
+    "programme_demo.yaml": 40,   # test programmes (issue 17)
+    "fmea_programme.yaml": 24,   # the actuator alone and in its turbine
 }
 
 TRACES = {  # case name -> sims simulate arguments (after the model)
@@ -52,6 +54,9 @@ TRACES = {  # case name -> sims simulate arguments (after the model)
     "servo_step": ["servo", "--profile", "step"],
     "eha_ramps": ["eha"],
     "camless_part_throttle": ["camless", "--profile", "part_throttle", "--duration", "0.2"],
+    "st_turbine_load_rejection": ["st_turbine", "--profile", "load_rejection"],
+    "st_turbine_governor_hold_sticking": ["st_turbine", "--profile", "governor_hold", "--set",
+                                          "fault_contamination_friction_severity=0.8"],
 }
 
 DIAGNOSES = {  # case name -> (generator command or None, sims diagnose arguments); {dir} is the case folder

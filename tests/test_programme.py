@@ -325,3 +325,101 @@ def test_an_alarm_in_a_later_test_does_not_detect_a_criterion_of_an_earlier_one(
     step_at = ev.violation_time(frame, "slow_step", False, ctx.criterion_end_s["slow_step"])
     assert not ev.detected(alarm, offset_at)[0]
     assert ev.detected(alarm, step_at)[0]
+
+
+# A plant campaign whose programme benches the actuator alone (a test's `model:`, a model the plant embeds).
+PLANT_PROGRAMME = textwrap.dedent("""\
+    name: plant_prog
+    model: st_turbine
+    tests:
+      - name: trip
+        model: st_lp
+        profile: {name: trip, settings: {settle_s: 0.5, dump_s: 0.05, after_s: 0.6}}
+      - name: rejection
+        profile: {name: load_rejection, settings: {settle_s: 0.5, after_s: 1.5}}
+    samples: 24
+    seed: 3
+    chunk_size: 24
+    tolerances:
+      supply_pressure_pa: {dist: normal, sd: 0.05, relative: true}
+      closing_spring_preload_n: {dist: normal, sd: 0.1, relative: true}
+      inertia_constant_s: {dist: uniform, low: -0.2, high: 0.2, relative: true}
+    faults:
+      spring_loss: {probability: 0.5, severity: {dist: uniform, low: 0.0, high: 1.0}}
+      esv_failure: {probability: 0.5, severity: 1.0}
+    criteria:
+      - {name: slow_trip, test: trip, metric: trip_flow_closure_time_s, op: ">", threshold: 0.3, effect: slow closure, severity: 9}
+      - {name: overspeed, test: rejection, metric: overspeed_trip, op: ">", threshold: 0.5, effect: trip demanded, severity: 9}
+    fmea:
+      mission_time_h: 8760
+    """)
+
+
+def test_a_test_runs_the_embedded_actuator_on_the_variants_own_draws(tmp_path):
+    """The st_lp test of a st_turbine programme equals st_lp simulated on its own, the parameters handed over
+    by name (the tolerances and faults st_lp has), not by the campaign's row mapping."""
+    from sims.models import get_model
+    from sims.simulate import simulate
+    path = tmp_path / "plant.yaml"
+    path.write_text(PLANT_PROGRAMME)
+    c = load_campaign(path, output=tmp_path / "out")
+    assert [t.model for t in c.tests] == ["st_lp", "st_turbine"]
+    params, cols = sample_chunk(c, 0, c.samples)
+    frame = run(path, tmp_path / "out")
+    plant = get_model("st_turbine").table.names
+    actuator = get_model("st_lp").table.names
+    overrides = {name: params[plant.index(name)] for name in actuator}
+    alone = simulate("st_lp", profile="trip", n_variants=c.samples, overrides=overrides, record=(),
+                     profile_settings={"settle_s": 0.5, "dump_s": 0.05, "after_s": 0.6})
+    for metric in ("trip_flow_closure_time_s", "trip_closure_time_s", "final_position_m"):
+        np.testing.assert_array_equal(frame[f"metric_trip.{metric}"].to_numpy(), alone.metrics[metric].to_numpy())
+    # the draws the actuator does not have (the rotor's inertia, the ESV's fault) reach the plant test only
+    assert frame["fault_esv_failure_present"].any() and not frame["fault_esv_failure_present"].all()
+    esv = frame["fault_esv_failure_present"].to_numpy(dtype=bool)
+    spring = frame["fault_spring_loss_present"].to_numpy(dtype=bool)
+    healthy_spring = ~spring
+    # with the trip path sound, the ESV's failure changes nothing in the actuator's own trip test
+    closure = frame["metric_trip.trip_flow_closure_time_s"].to_numpy()
+    assert closure[healthy_spring & esv].max() < 0.3 and closure[healthy_spring & ~esv].max() < 0.3
+
+
+def test_coverage_matrix_says_a_fault_is_not_modelled_in_a_test_of_the_actuator_alone(tmp_path):
+    from fmea.report import build_report
+    path = tmp_path / "plant.yaml"
+    path.write_text(PLANT_PROGRAMME)
+    run(path, tmp_path / "out")
+    table = build_report(tmp_path / "out", make_figures=False).coverage.set_index("family")
+    assert table.loc["esv_failure", "trip: P(effect)"] == "not modelled (st_lp)"
+    assert table.loc["spring_loss", "trip: P(effect)"] != "not modelled (st_lp)"
+    assert table.loc["esv_failure", "rejection: P(effect)"] != "not modelled (st_lp)"
+
+
+@pytest.mark.parametrize("model, says", [
+    ("camless", "tests[0].model: a test runs the campaign's model st_turbine or one it embeds (it embeds st_lp), not 'camless'"),
+    ("st_lpp", "tests[0].model: a test runs the campaign's model st_turbine or one it embeds (it embeds st_lp), not 'st_lpp'"),
+    ("3", "tests[0].model: must be a model name, got"),
+])
+def test_a_test_model_the_campaign_does_not_embed_is_refused(tmp_path, capsys, model, says):
+    path = tmp_path / "bad.yaml"
+    path.write_text(PLANT_PROGRAMME.replace("    model: st_lp\n", f"    model: {model}\n"))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith(f"error: {path}: ") and says in err, err
+
+
+def test_a_criterion_names_a_metric_of_its_tests_model(tmp_path, capsys):
+    # overspeed_trip is the plant's metric: the actuator alone has none
+    path = tmp_path / "bad.yaml"
+    path.write_text(PLANT_PROGRAMME.replace("test: rejection, metric: overspeed_trip", "test: trip, metric: overspeed_trip"))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "criteria[1].metric: unknown metric 'overspeed_trip' of model st_lp" in err, err
+
+
+def test_plant_programme_on_dask_equals_the_run_in_process(tmp_path):
+    # the workers load both kernels (the plant's and the embedded actuator's) before the chunks
+    path = tmp_path / "plant.yaml"
+    path.write_text(PLANT_PROGRAMME.replace("chunk_size: 24", "chunk_size: 12"))
+    local = run(path, tmp_path / "local")
+    run_campaign_dask(load_campaign(path, output=tmp_path / "dask"), workers=2, log=lambda m: None)
+    pd.testing.assert_frame_equal(load(tmp_path / "dask"), local)

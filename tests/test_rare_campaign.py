@@ -186,6 +186,21 @@ def test_fmea_report_refuses_weighted_variants_in_one_line(subset_run, capsys):
     assert len(err.splitlines()) == 1 and "rare-event results (subset)" in err and "sims summary" in err
 
 
-def test_rare_campaign_refuses_dask_workers(tmp_path, capsys):
-    assert main(["run", str(write(tmp_path)), "--out", str(tmp_path / "out"), "--workers", "2"]) == 2
-    assert "runs in process" in capsys.readouterr().err
+def test_rare_campaign_on_dask_resumes_and_equals_the_run_in_process(subset_run, tmp_path):
+    """Killed after batch 30, resumed on a local Dask cluster of 2 workers (each later batch cut into one slice
+    per worker): the estimate and every stored margin, level and weight are those of the run in process."""
+    from sims.campaign.chunks import chunk_file
+    from sims.campaign.distributed import run_campaign_dask
+    c, manifest, frame = subset_run
+    copy = tmp_path / "dask"
+    shutil.copytree(c.output, copy)
+    partial = json.loads((copy / "_manifest.json").read_text())
+    partial["chunks"] = {k: v for k, v in partial["chunks"].items() if int(k) <= 30}
+    partial["complete"], partial["rare"]["result"] = False, None
+    (copy / "_manifest.json").write_text(json.dumps(partial))
+    for k in range(31, len(manifest["chunks"])):  # as if never written
+        (copy / chunk_file(k)).unlink(missing_ok=True)
+    resumed = run_campaign_dask(load_campaign(c.file, output=copy), workers=2, log=lambda msg: None)
+    assert resumed["rare"]["result"] == manifest["rare"]["result"]
+    again = load(copy)
+    assert again[["variant", "margin", "weight", "level"]].equals(frame[["variant", "margin", "weight", "level"]])

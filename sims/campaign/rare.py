@@ -132,8 +132,10 @@ class KernelLimitState:
     that its stored inputs are exactly the ones asked for.
     """
 
-    def __init__(self, c: Campaign, manifest: dict, version: str, log):
+    def __init__(self, c: Campaign, manifest: dict, version: str, log, evaluate=None):
         self.c, self.manifest, self.version, self.log = c, manifest, version, log
+        # (campaign, params, cols) -> frame: in process (looked up per call), or on Dask (distributed.py)
+        self.evaluate = evaluate or (lambda c_, params, cols: evaluate_variants(c_, params, cols))
         self.spec = get_model(c.model)
         self.criterion = next(x for x in c.criteria if x.name == c.rare.criterion)
         self.columns = normal_columns(c)
@@ -156,7 +158,7 @@ class KernelLimitState:
             return frame["margin"].to_numpy()
         u = np.clip(ndtr(z), U_CLIP, 1.0 - U_CLIP)
         params, cols = variants_from_uniforms(self.c, u, np.arange(first, first + len(z), dtype=np.int64))
-        frame = evaluate_variants(self.c, params, cols)
+        frame = self.evaluate(self.c, params, cols)
         margin = signed_margin(self.criterion, frame[f"metric_{self.criterion.metric}"].to_numpy(), params[self.stroke_row])
         failed_numerically = (frame["status"] != "ok").to_numpy()
         margin = np.where(failed_numerically, -np.inf, margin)
@@ -214,15 +216,16 @@ def _prepare_folder(c: Campaign) -> dict:
     return manifest
 
 
-def run_rare_campaign(c: Campaign, log=lambda msg: print(msg, file=sys.stderr)) -> dict:
-    """Run (or resume) a rare-event campaign; returns the final manifest (its ``rare.result`` holds the estimate)."""
+def run_rare_campaign(c: Campaign, log=lambda msg: print(msg, file=sys.stderr), evaluate=None) -> dict:
+    """Run (or resume) a rare-event campaign; returns the final manifest (its ``rare.result`` holds the estimate).
+    ``evaluate``: how a batch of variants is simulated (in process; ``distributed.DaskBatchEvaluator`` on Dask)."""
     manifest = _prepare_folder(c)
     if manifest["complete"]:
         log(f"{c.output}: campaign '{c.name}' already complete; nothing to do")
         return manifest
     if manifest["chunks"]:
         log(f"{c.output}: resuming, replaying {len(manifest['chunks'])} batches from disk")
-    limit_state = KernelLimitState(c, manifest, manifest["code_version"], log)
+    limit_state = KernelLimitState(c, manifest, manifest["code_version"], log, evaluate)
     r = c.rare
     try:
         result = rare_methods.estimate(limit_state, len(limit_state.columns), r.method, target_cov=r.target_cov,

@@ -40,6 +40,7 @@ import pyarrow.parquet as pq
 from .. import __version__
 from ..parameters import InputError
 from ..core.tracking import DEFAULT_BLOCK
+from ..models import embedded_parameter_rows, get_model
 from ..results import manifest_from_text
 from ..io import atomic_write_bytes
 from .chunks import CHUNK_RE, chunk_bytes, chunk_file, chunk_range, inspect_chunk, sha256
@@ -82,15 +83,20 @@ def evaluate_variants(c: Campaign, params: np.ndarray, cols: pd.DataFrame) -> pd
     """
     spec = c.spec
     n = params.shape[1]
+    cols = dict(cols.items())  # column -> Series: a frame built once at the end (a programme adds hundreds)
     ok = np.ones(n, dtype=bool)
     test_ok = {}
     values = {}  # metric column -> its array (what the criteria judge)
     for test in c.tests:
-        profile = spec.profiles.build_profile(test.profile, test.profile_settings, test.duration_s)
-        settings = spec.metric_settings(profile, test.metric_settings, "metrics")
-        metrics, status, _cols, _tr, step_stats = spec.run_kernel(spec, params, profile, test.solver, settings, (), None,
-                                                                  DEFAULT_BLOCK)
-        for j, name in enumerate(spec.metric_names):
+        # A test may bench a model the campaign's embeds (the actuator alone, out of its plant): it runs on
+        # that model's rows of the same parameter matrix, so its draws are the variant's draws.
+        test_spec = spec if test.model in ("", spec.name) else get_model(test.model)
+        test_params = params if test_spec is spec else np.ascontiguousarray(params[embedded_parameter_rows(spec, test_spec)])
+        profile = test_spec.profiles.build_profile(test.profile, test.profile_settings, test.duration_s)
+        settings = test_spec.metric_settings(profile, test.metric_settings, "metrics")
+        metrics, status, _cols, _tr, step_stats = test_spec.run_kernel(test_spec, test_params, profile, test.solver, settings,
+                                                                       (), None, DEFAULT_BLOCK)
+        for j, name in enumerate(test_spec.metric_names):
             values[test.column(name)] = metrics[j]
             cols[test.column(name)] = metrics[j]
         for name in SOLVER_STATS:

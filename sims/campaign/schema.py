@@ -301,6 +301,7 @@ class BenchTest:
     solver: Solver
     monitors: dict
     metric_settings: dict  # the kernel's monitor and tracking-exceedance settings for this test
+    model: str = ""        # the model this test runs: the campaign's, or one it embeds (ModelSpec.embeds)
 
     def column(self, metric: str, kind: str = "metric") -> str:
         return metric_column(self.name, metric, kind)
@@ -407,7 +408,7 @@ class Campaign:
 
 TOP_KEYS = ("name", "description", "model", "parameters", "profile", "tests", "duration", "solver", "samples", "seed",
             "sampling", "chunk_size", "tolerances", "faults", "criteria", "monitors", "output", "include", "fmea")
-TEST_KEYS = ("name", "profile", "duration", "solver", "monitors")  # a test of a programme: its own run settings
+TEST_KEYS = ("name", "model", "profile", "duration", "solver", "monitors")  # a test of a programme: its own run settings
 CRITERION_KEYS = ("name", "metric", "op", "threshold", "abs", "effect", "severity", "ftti_s", "reaction_s")  # + test, in a programme
 SOLVER_KEYS = ("rtol", "atol", "dt")  # dt: a fixed step instead of error control (comparisons)
 FMEA_KEYS = ("item", "function", "mission_time_h", "exposure_time_h", "exposure", "false_alarm_limit", "team", "date",
@@ -451,6 +452,21 @@ def _test_run(spec: dict, where: _Where, model) -> dict:
         solver = Solver(rtol=_number(solver_spec.get("rtol", d_rtol), solver_where / "rtol", 1e-12, 0.1),
                         atol=_number(solver_spec.get("atol", d_atol), solver_where / "atol", 0.0, strict_low=True))
     return {"prof_name": prof_name, "prof_settings": prof_settings, "profile": profile, "solver": solver}
+
+
+def _test_model(tspec: dict, where: _Where, model):
+    """The model a programme's test runs (``model:``): the campaign's, or one the campaign's model embeds
+    (the actuator inside a plant), which then runs on its own parameters and faults of the same draws."""
+    name = tspec.get("model", model.name)
+    if not isinstance(name, str):
+        raise (where / "model").error(f"must be a model name, got {type_name(name)}")
+    if name == model.name:
+        return model
+    if name not in model.embeds:
+        inside = f"it embeds {', '.join(model.embeds)}" if model.embeds else "it embeds no other model"
+        raise (where / "model").error(f"a test runs the campaign's model {model.name} or one it embeds ({inside}), "
+                                      f"not '{name}'")
+    return get_model(name, f"{where.file}: {(where / 'model').path}")
 
 
 def _criterion_test(cspec: dict, where: _Where, tests: dict) -> dict:
@@ -561,9 +577,11 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
                 raise (w / "name").error("must be a lower-case word (letters, digits, '_'; starting with a letter)")
             if tname in (t["name"] for t in tests):
                 raise (w / "name").error(f"duplicate test name '{tname}'")
-            tests.append(dict(_test_run(tspec, w, model), name=tname, where=w, monitors=tspec.get("monitors")))
+            test_model = _test_model(tspec, w, model)
+            tests.append(dict(_test_run(tspec, w, test_model), name=tname, where=w, monitors=tspec.get("monitors"),
+                              model=test_model))
     else:
-        tests = [dict(_test_run(spec, where, model), name="", where=where, monitors=spec.get("monitors"))]
+        tests = [dict(_test_run(spec, where, model), name="", where=where, monitors=spec.get("monitors"), model=model)]
     programme = bool(tests[0]["name"])
     by_name = {t["name"]: t for t in tests}
     shortest = min(tests, key=lambda t: t["profile"].duration_s)
@@ -653,13 +671,13 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
     if not isinstance(criteria_spec, list):
         raise (where / "criteria").error(f"must be a list of criteria (- {{name: ..., metric: ...}}), got {type_name(criteria_spec)}")
     stroke_max = table.by_name[model.stroke_parameter].max if model.stroke_parameter in table.by_name else math.inf
-    units = {m[0]: m[1] for m in model.metrics}
     for i, cspec in enumerate(criteria_spec):
         w = where / "criteria" / i
         cspec = _mapping(cspec, w, CRITERION_KEYS + (("test",) if programme else ()),
                          ("name", "metric", "threshold", "effect") + (("test",) if programme else ()))
         test = _criterion_test(cspec, w, by_name) if programme else tests[0]
-        profile, prof_name = test["profile"], test["prof_name"]
+        profile, prof_name, test_model = test["profile"], test["prof_name"], test["model"]
+        units = {m[0]: m[1] for m in test_model.metrics}
         cname = cspec["name"]
         if not isinstance(cname, str) or not re.fullmatch(r"[a-z0-9_]+", cname):
             raise (w / "name").error("must be lower-case letters, digits and '_'")
@@ -667,16 +685,16 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
             raise (w / "name").error(f"duplicate criterion name '{cname}'")
         seen.add(cname)
         metric = cspec["metric"]
-        metric_names = model.metric_names
+        metric_names = test_model.metric_names
         if not isinstance(metric, str):
             raise (w / "metric").error(f"must be a metric name, got {type_name(metric)}")
         if metric not in metric_names:
             close = difflib.get_close_matches(str(metric), metric_names, n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else f" (valid: {', '.join(metric_names)})"
-            raise (w / "metric").error(f"unknown metric '{metric}'{hint}")
-        why_not = model.metric_applicable(metric, profile)
+            raise (w / "metric").error(f"unknown metric '{metric}' of model {test_model.name}{hint}")
+        why_not = test_model.metric_applicable(metric, profile)
         if why_not:
-            of_test = f" of test {test['name']}" if programme else ""
+            of_test = f" of test {test['name']} (model {test_model.name})" if programme else ""
             raise (w / "metric").error(f"{metric} is not defined for profile {prof_name}{of_test} ({why_not})")
         op = cspec.get("op", ">")
         if not isinstance(op, str) or op not in OPERATORS:
@@ -706,7 +724,7 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
                                   test["name"], ftti, reaction, severity_source))
 
     bench_tests = [BenchTest(t["name"], t["prof_name"], t["prof_settings"], t["profile"].duration_s, t["solver"],
-                             *_monitors(t, model, [c for c in criteria if c.test == t["name"]]))
+                             *_monitors(t, t["model"], [c for c in criteria if c.test == t["name"]]), model=t["model"].name)
                    for t in tests]
 
     fmea = _mapping(spec.get("fmea") or {}, where / "fmea", FMEA_KEYS)

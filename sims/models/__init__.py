@@ -43,3 +43,15 @@ def model_names() -> list[str]:
     if _MODELS is None:
         _MODELS = _load()
     return list(_MODELS)
+
+
+def embedded_parameter_rows(outer: ModelSpec, inner: ModelSpec):
+    """Rows of ``outer``'s parameter matrix that make ``inner``'s, in ``inner``'s order: how a test programme
+    runs a model that ``outer`` embeds (``ModelSpec.embeds``, e.g. the st_lp actuator inside st_turbine) on
+    the same draws. Every parameter of ``inner`` is in ``outer`` by the same name (checked here)."""
+    import numpy as np
+    index = {name: k for k, name in enumerate(outer.table.names)}
+    missing = [name for name in inner.table.names if name not in index]
+    if missing:
+        raise InputError(f"model {outer.name} declares it embeds {inner.name} but lacks its parameters {', '.join(missing[:3])}")
+    return np.array([index[name] for name in inner.table.names], dtype=np.int64)

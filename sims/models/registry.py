@@ -54,6 +54,8 @@ class ModelSpec:
     simulate_options: tuple = ()           # SimulateOption per model-specific ``sims simulate`` flag
     fault_effects: dict = None             # family -> what it does in this model (the FMEA's failure mode text)
     diagnosis: object = None               # sims.diagnose setup (baseline knobs, candidate effects), None: not diagnosable
+    embeds: tuple = ()                     # models whose parameters and faults this one contains by name (a plant
+                                           # around an actuator): a programme's test may run one of them alone
 
     @property
     def metric_names(self) -> tuple:

@@ -55,5 +55,6 @@ MODEL = declare_model(
     profiles=plant_profiles,
     metric_settings=metric_settings,
     metric_applicable=metric_applicable,
+    embeds=("st_lp",),  # the actuator's table is inside this one: a programme may bench the actuator alone
     default_tolerance=1e-6,  # the st_lp actuator inside, with its friction that sticks (sims/models/st_lp/__init__.py)
 )
