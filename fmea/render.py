@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from .fmeda import figures_frame, figures_lines, fmeda_frame
 from .worksheet import WORKSHEET_COLUMNS
 
 FORMATS = ("html", "md", "csv")
@@ -92,6 +93,8 @@ def summary_lines(r) -> list[str]:
     if s["unchecked"]:
         lines.append("monitors credited without a false-alarm check (no healthy variant in the campaign): "
                      + ", ".join(s["unchecked"]))
+    if r.fmeda is not None:
+        lines += figures_lines(r.fmeda)
     return lines
 
 
@@ -146,6 +149,15 @@ METHOD = [
     ("Sensitivity: Spearman rank correlation of each tolerance and fault severity (absent fault = 0) with each effect over all "
     "ok variants, 95 % Fisher-z whiskers."),
 ]
+
+
+FMEDA_METHOD = (
+    "Each single-fault evidence variant is classed once: dangerous (violates a criterion of the safety function), safe "
+    "(violates none of those but a safe criterion: a failure to the safe state), or no effect (neither; IEC 61508-2:2010 "
+    "leaves no-effect failures out of the SFF, so they are out of lambda_S). Dangerous is detected when a credited "
+    "diagnostic monitor alarms within the criterion's FTTI after the onset, or a diagnostic test's criterion fails. "
+    "lambda_xx = lambda x k_xx / n; bounds: Wilson bounds of k_xx / n times [lambda / EF, lambda EF] (a bound, not a joint "
+    "95 % interval). A family with no effect on any criterion counts wholly dangerous undetected.")
 
 
 def _used_ap_cells(r) -> pd.DataFrame:
@@ -205,6 +217,10 @@ def to_html(r) -> str:
     parts.append(html_table(r.worksheet, SHOWN, "ws"))
     parts.append("<h2>Evidence behind each row</h2>" + html_table(r.worksheet, SHOWN_EVIDENCE, "ws"))
     parts.append("<h2>Test coverage (fault family x test)</h2>" + html_table(r.coverage))
+    if r.fmeda is not None:
+        parts.append(f"<h2>FMEDA of the safety function: {html.escape(r.fmeda.function.name)} "
+                     "(IEC 61508-2 Annex C, PFDavg by IEC 61508-6 B.3.2.2)</h2>")
+        parts.append(f"<p>{html.escape(FMEDA_METHOD)}</p>" + html_table(figures_frame(r.fmeda)) + html_table(fmeda_frame(r.fmeda)))
     parts.append("<h2>Method</h2><ul>" + "".join(f"<li>{html.escape(m)}</li>" for m in METHOD) + "</ul>")
     parts.append("<h2>Evidence per fault family and criterion</h2>")
     parts.append(html_table(r.evidence))
@@ -261,6 +277,9 @@ def to_markdown(r) -> str:
     lines += ["## DFMEA form (sorted by AP, then RPN)", "", md_table(r.worksheet, SHOWN), ""]
     lines += ["## Evidence behind each row", "", md_table(r.worksheet, SHOWN_EVIDENCE), ""]
     lines += ["## Test coverage (fault family x test)", "", md_table(r.coverage), ""]
+    if r.fmeda is not None:
+        lines += [f"## FMEDA of the safety function: {r.fmeda.function.name}", "", FMEDA_METHOD, "",
+                  md_table(figures_frame(r.fmeda)), "", md_table(fmeda_frame(r.fmeda)), ""]
     lines += ["## Method", ""] + [f"- {m}" for m in METHOD]
     lines += ["", "## Evidence", "", md_table(r.evidence), "", md_table(r.baseline), "", "## Criticality (exclusive modes)", "",
               md_table(_mode_criticality(r)), "", md_table(_item_criticality(r)), "",
@@ -286,6 +305,9 @@ def write_report(r, out: Path, formats: tuple = FORMATS) -> list[Path]:
     if "csv" in formats:
         atomic_write_bytes(out / "worksheet.csv", r.worksheet[WORKSHEET_COLUMNS].to_csv(index=False).encode())
         written.append(out / "worksheet.csv")
+        if r.fmeda is not None:
+            atomic_write_bytes(out / "fmeda.csv", fmeda_frame(r.fmeda).to_csv(index=False).encode())
+            written.append(out / "fmeda.csv")
     if "md" in formats:
         atomic_write_bytes(out / "report.md", to_markdown(r).encode())
         written.append(out / "report.md")

@@ -22,6 +22,7 @@ from sims.strict import read_text
 
 from . import evidence as ev
 from . import figures
+from .fmeda import Fmeda, build_fmeda, safety_function_from
 from .ratings import load_ap_table, load_rating_table, load_severity_table, resolve_table
 from .sensitivity import inputs, rank_correlations
 from .actions import load_actions, merge_actions
@@ -56,6 +57,7 @@ class Report:
     untested_functions: list
     expected_faults: float  # sum of lambda T over the rated families: the bound of sum Cr
     tables: list  # (role, path, sha256[:12], source text)
+    fmeda: Fmeda | None = None  # of fmea.safety_function (fmea/fmeda.py); None when the campaign names none
     figures: dict = field(default_factory=dict)  # file name -> PNG bytes
     fragility: dict = field(default_factory=dict)  # family -> {effect: frame}
 
@@ -159,6 +161,8 @@ def build_report(folder: str | Path, make_figures: bool = True, actions: str | P
     if len(effects) > 1:
         effects[ev.ANY_EFFECT] = ev.violated(frame, ev.ANY_EFFECT)[ok]
     corr = rank_correlations({k: v[ok] for k, v in inputs(frame).items()}, effects)
+    function = safety_function_from(campaign.fmea)
+    not_exercised = [r["family"] for r in rows if r["row_kind"] == "not exercised"]
     report = Report(
         folder=str(folder), campaign_name=campaign.name, campaign_hash=str(manifest.get("campaign_hash", "")),
         hash_verified=campaign.identity == manifest.get("campaign_hash"), samples=int(manifest.get("samples", 0)),
@@ -170,6 +174,7 @@ def build_report(folder: str | Path, make_figures: bool = True, actions: str | P
         correlations=corr, criticality=crit_table, coverage=coverage_matrix(frame, ctx),
         untested_functions=untested_functions(ctx), expected_faults=expected,
         tables=[(k, str(v), _sha(v), t.source) for (k, v), t in zip(sources.items(), (occurrence, detection, ap, severity))],
+        fmeda=build_fmeda(frame, ctx, function, not_exercised) if function is not None else None,
     )
     for family in fams:
         mask, basis, _ = ev.evidence_set(frame, family, fams)

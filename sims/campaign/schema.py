@@ -411,8 +411,50 @@ TEST_KEYS = ("name", "profile", "duration", "solver", "monitors")  # a test of a
 CRITERION_KEYS = ("name", "metric", "op", "threshold", "abs", "effect", "severity", "ftti_s", "reaction_s")  # + test, in a programme
 SOLVER_KEYS = ("rtol", "atol", "dt")  # dt: a fixed step instead of error control (comparisons)
 FMEA_KEYS = ("item", "function", "mission_time_h", "exposure_time_h", "exposure", "false_alarm_limit", "team", "date",
-             "revision", "occurrence_table", "detection_table", "action_priority_table", "severity_table")
+             "revision", "occurrence_table", "detection_table", "action_priority_table", "severity_table",
+             "safety_function")
 EXPOSURES = ("design_life", "proof_test_interval")  # what fmea.exposure_time_h is (docs/fmea.md)
+# fmea.safety_function: the FMEDA of the safety function (fmea/fmeda.py, docs/fmea.md "FMEDA")
+SAFETY_FUNCTION_KEYS = ("name", "criteria", "safe_criteria", "diagnostics", "proof_test_interval_h", "mttr_h", "mrt_h")
+
+
+def _safety_function(spec, where: _Where, criteria: list, bench_tests: list) -> dict:
+    """``fmea.safety_function`` checked: dangerous and safe criteria are the campaign's and disjoint; each
+    diagnostic is a declared monitor or a programme test whose criteria judge neither; the times are > 0 h."""
+    sf = _mapping(spec, where, SAFETY_FUNCTION_KEYS,
+                  required=("name", "criteria", "diagnostics", "proof_test_interval_h", "mttr_h", "mrt_h"))
+    if not isinstance(sf["name"], str) or not sf["name"].strip():
+        raise (where / "name").error("must be a non-empty text")
+    known = [c.name for c in criteria]
+    lists = {}
+    for key in ("criteria", "safe_criteria", "diagnostics"):
+        value = sf.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+            raise (where / key).error("must be a list of names")
+        lists[key] = value
+    if not lists["criteria"]:
+        raise (where / "criteria").error("must name at least one criterion (the dangerous failure of the function)")
+    for key in ("criteria", "safe_criteria"):
+        for name in lists[key]:
+            if name not in known:
+                raise (where / key).error(f"{name}: no such criterion (criteria: {', '.join(known)})")
+    both = sorted(set(lists["criteria"]) & set(lists["safe_criteria"]))
+    if both:
+        raise (where / "safe_criteria").error(f"{', '.join(both)}: also a dangerous criterion")
+    monitors = sorted({m for t in bench_tests for m in t.monitors})
+    tests = [t.name for t in bench_tests if t.name]
+    judged = set(lists["criteria"]) | set(lists["safe_criteria"])
+    for name in lists["diagnostics"]:
+        if name not in monitors and name not in tests:
+            raise (where / "diagnostics").error(f"{name}: neither a declared monitor ({', '.join(monitors) or 'none'}) "
+                                                f"nor a test of the programme ({', '.join(tests) or 'none'})")
+        clash = sorted(c.name for c in criteria if c.test == name and c.name in judged)
+        if clash:
+            raise (where / "diagnostics").error(f"{name}: its criteria {', '.join(clash)} judge the safety function "
+                                                "itself; a diagnostic test must be another test")
+    for key in ("proof_test_interval_h", "mttr_h", "mrt_h"):
+        _number(sf[key], where / key, 0.0, 1e7, strict_low=key == "proof_test_interval_h")
+    return {"name": sf["name"].strip(), **lists, **{k: float(sf[k]) for k in ("proof_test_interval_h", "mttr_h", "mrt_h")}}
 
 
 def _test_run(spec: dict, where: _Where, model) -> dict:
@@ -729,6 +771,9 @@ def parse_campaign(text: str, path: str | Path, samples: int | None = None, outp
     for key in ("item", "function", "occurrence_table", "detection_table", "action_priority_table", "severity_table"):
         if key in fmea and not isinstance(fmea[key], str):
             raise (where / "fmea" / key).error("must be a file path" if key.endswith("_table") else "must be text")
+    if "safety_function" in fmea:
+        fmea["safety_function"] = _safety_function(fmea["safety_function"], where / "fmea" / "safety_function", criteria,
+                                                   bench_tests)
 
     out = Path(output) if output is not None else Path(spec.get("output", f"results/{name}"))
     if rare_spec is not None:

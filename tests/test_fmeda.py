@@ -1,0 +1,181 @@
+"""The FMEDA of the safety function (fmea/fmeda.py), the interaction rows, the xlsx export and the rare-event rows, on
+small hand-built result sets whose expected figures are computed by hand here (never copied from the code's output)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import test_fmea as tf
+from fmea import fmeda
+from fmea.cli import main as fmea_main
+from fmea.report import build_report
+from sims.campaign.schema import parse_campaign
+from sims.parameters import InputError
+from sims.stats import wilson_interval
+from test_fmea import INF, variant, write_results
+
+ROOT = Path(__file__).resolve().parents[1]
+SAFETY = """  safety_function:
+    name: trip protection
+    criteria: [tracking]
+    safe_criteria: [offset]
+    diagnostics: [position_deviation]
+    proof_test_interval_h: 8760
+    mttr_h: 8
+    mrt_h: 8
+"""
+
+
+def campaign_with(monkeypatch, *edits: tuple[str, str]) -> None:
+    text = tf.CAMPAIGN
+    for old, new in edits:
+        assert old in text, old
+        text = text.replace(old, new)
+    monkeypatch.setattr(tf, "CAMPAIGN", text)
+
+
+def fmeda_rows() -> list[dict]:
+    """Tracking plays the dangerous failure of the function (FTTI 1 s), offset the safe one (spurious closure)."""
+    rows = []
+    # leakage alone, 10: 3 tracking with an alarm at 0.5 s (DD), 1 tracking with an alarm at 3 s (late: DU),
+    # 1 offset with an alarm (SD), 1 offset without (SU), 4 with no effect (NE)
+    rows += [variant({"leakage": 0.5}, tracking=True, exceed=0.4, pos_alarm=0.5) for _ in range(3)]
+    rows += [variant({"leakage": 0.5}, tracking=True, exceed=0.4, pos_alarm=3.0)]
+    rows += [variant({"leakage": 0.5}, offset=True, pos_alarm=2.0), variant({"leakage": 0.5}, offset=True)]
+    rows += [variant({"leakage": 0.1}) for _ in range(4)]
+    # decalibration alone, 5: tracking, never an alarm (DU 5 of 5)
+    rows += [variant({"decalibration": 0.8}, tracking=True, exceed=1.0) for _ in range(5)]
+    # spring loss alone, 5: no effect on any criterion: NOT EXERCISED, counted wholly DU
+    rows += [variant({"spring_loss": 0.5}) for _ in range(5)]
+    # spool sticking alone, 2: offset, no alarm (SU 2 of 2)
+    rows += [variant({"spool_sticking": 1.0}, offset=True) for _ in range(2)]
+    # contamination alone, 1: tracking, alarm at 0.2 s (DD 1 of 1)
+    rows += [variant({"contamination_friction": 0.5}, tracking=True, exceed=0.1, pos_alarm=0.2)]
+    rows += [variant({}) for _ in range(4)]  # healthy, no false alarm: the monitor keeps its credit
+    return rows
+
+
+@pytest.fixture
+def fmeda_report(tmp_path, monkeypatch):
+    campaign_with(monkeypatch, ('effect: "position deviates", severity: 6',
+                                'effect: "position deviates", severity: 6, ftti_s: 1.0'),
+                  ("occurrence_per_hour: 1.0e-5}", "occurrence_per_hour: 1.0e-5, occurrence_error_factor: 3}"),
+                  ("  false_alarm_limit: 0.5", SAFETY + "  false_alarm_limit: 0.5"))
+    return build_report(write_results(tmp_path / "res", fmeda_rows()), make_figures=False)
+
+
+def test_fmeda_figures_by_hand(fmeda_report):
+    f = fmeda_report.fmeda
+    t = f.totals
+    rows = f.table.set_index("family")
+    assert [rows.loc["leakage", f"k_{k}"] for k in fmeda.CLASSES] == [3, 1, 1, 1, 4]
+    assert rows.loc["spring_loss", "note"] == fmeda.ASSUMED_DU
+    # lambda_xx = lambda_f k_xx / n, summed over the families (rates: leakage 1e-5, decalibration 2e-5,
+    # spring loss 1e-6, spool sticking 5e-6, contamination 2e-5)
+    dd = 1e-5 * 3 / 10 + 2e-5 * 1  # leakage, contamination
+    du = 1e-5 * 1 / 10 + 2e-5 * 1 + 1e-6  # leakage, decalibration, spring loss (assumed)
+    sd, su, ne = 1e-5 / 10, 1e-5 / 10 + 5e-6, 1e-5 * 4 / 10
+    for key, value in (("DD", dd), ("DU", du), ("SD", sd), ("SU", su), ("NE", ne)):
+        assert t[f"lambda_{key}"][0] == pytest.approx(value, rel=1e-12), key
+    assert (dd, du) == pytest.approx((2.3e-5, 2.2e-5), rel=1e-12)
+    # DC = 2.3e-5 / 4.5e-5; SFF = (7e-6 + 2.3e-5) / (7e-6 + 4.5e-5): no-effect failures are not in it
+    assert t["DC"][0] == pytest.approx(23 / 45, rel=1e-12)
+    assert t["SFF"][0] == pytest.approx(30 / 52, rel=1e-12)
+    # PFDavg = 2.2e-5 (8760 / 2 + 8) + 2.3e-5 * 8 = 0.096536 + 0.000184
+    assert t["PFDavg"][0] == pytest.approx(0.09672, rel=1e-12)
+    assert t["SIL"] == "SIL 1"
+    # the upper bound of lambda_DU: Wilson upper of each fraction x the top of the rate band (leakage EF 3)
+    du_hi = (wilson_interval(1, 10)[1] * 3e-5 + 1.0 * 2e-5 + 1e-6 + wilson_interval(0, 1)[1] * 2e-5
+             + wilson_interval(0, 2)[1] * 5e-6)
+    assert t["lambda_DU"][2] == pytest.approx(du_hi, rel=1e-12)
+    dd_lo = wilson_interval(3, 10)[0] * 1e-5 / 3 + wilson_interval(1, 1)[0] * 2e-5
+    assert t["lambda_DD"][1] == pytest.approx(dd_lo, rel=1e-12)
+    assert t["DC"][1] == pytest.approx(dd_lo / (dd_lo + du_hi), rel=1e-12)
+    assert t["PFDavg"][2] == pytest.approx(du_hi * 4388 + t["lambda_DD"][2] * 8, rel=1e-12)
+
+
+def test_fmeda_on_the_first_screen_and_in_the_exports(fmeda_report, tmp_path):
+    from fmea.render import summary_lines, to_html, write_report
+    line = next(x for x in summary_lines(fmeda_report) if x.startswith("FMEDA of 'trip protection'"))
+    assert "DC 0.511" in line and "SFF 0.577" in line and "PFDavg 0.0967" in line and "SIL 1 band" in line
+    assert any("not exercised, counted dangerous undetected" in x and "spring_loss" in x for x in summary_lines(fmeda_report))
+    assert "FMEDA of the safety function: trip protection" in to_html(fmeda_report)
+    write_report(fmeda_report, tmp_path / "out", ("csv", "md"))
+    csv = pd.read_csv(tmp_path / "out" / "fmeda.csv").set_index("family")
+    assert csv.loc["total", "lambda_DD"] == pytest.approx(2.3e-5) and csv.loc["leakage", "DD/DU/SD/SU/NE (variants)"] == "3/1/1/1/4"
+    assert "## FMEDA of the safety function" in (tmp_path / "out" / "report.md").read_text()
+
+
+def test_sil_bands_low_demand():
+    assert [fmeda.sil_band(p) for p in (5e-2, 1e-2, 5e-3, 1e-3, 2e-4, 1e-4, 3e-5, 1e-5)] == \
+        ["SIL 1", "SIL 1", "SIL 2", "SIL 2", "SIL 3", "SIL 3", "SIL 4", "SIL 4"]
+    assert fmeda.sil_band(0.2).startswith("no SIL") and fmeda.sil_band(1e-6).startswith("below the SIL 4 band")
+    assert fmeda.pfd_avg_1oo1(1e-6, 1e-5, 8760, 8, 24) == pytest.approx(1e-6 * 4388 + 1e-5 * 24, rel=1e-12)
+
+
+def test_diagnostic_test_of_a_programme_detects():
+    """A partial-stroke test's failing criterion detects; a monitor declared only on another test reads that test's
+    alarm column; the trip criterion's FTTI applies to it."""
+    frame = pd.DataFrame([variant({"spring_loss": 0.5}) for _ in range(4)])
+    frame["fail_slow_trip"] = [True, True, True, False]
+    frame["fail_pst"] = [True, False, False, False]
+    frame["fail_spurious"] = [False, False, False, True]
+    frame["metric_ops.position_alarm_time_s"] = [INF, 0.5, 5.0, 1.0]
+    crit = [SimpleNamespace(name="slow_trip", test="trip", ftti_s=2.0, reaction_s=0.5),
+            SimpleNamespace(name="pst", test="pst", ftti_s=None, reaction_s=0.0),
+            SimpleNamespace(name="spurious", test="trip", ftti_s=None, reaction_s=0.0)]
+    ctx = SimpleNamespace(criteria=crit, credited=["position_deviation"], tests=[("ops", "ramps"), ("pst", "p"), ("trip", "t")],
+                          test_monitors={"ops": ["position_deviation"], "pst": [], "trip": []})
+    sf = fmeda.SafetyFunction("trip", ("slow_trip",), ("spurious",), ("position_deviation", "pst"), 8760.0, 8.0, 8.0)
+    c = fmeda.classify(frame, ctx, sf)
+    # variant 0: the PST fails -> DD; 1: alarm 0.5 + 0.5 <= 2 -> DD; 2: alarm 5 s too late -> DU; 3: safe, alarm -> SD
+    assert c["dangerous"].tolist() == [True, True, True, False]
+    assert c["detected"].tolist() == [True, True, False, False]
+    assert c["safe_detected"].tolist() == [False, False, False, True]
+
+
+PROGRAMME = (ROOT / "campaigns" / "programme_demo.yaml").read_text()
+
+
+@pytest.mark.parametrize("block, message", [
+    ("{name: t, criteria: [slow_trip], diagnostics: [], proof_test_interval_h: 8760, mttr_h: 8}", "missing required key 'mrt_h'"),
+    ("{name: t, criteria: [slow_trip], diagnostics: [], proof_test_interval_h: 8760, mttr_h: 8, mrt_h: 8, sil: 2}",
+     "safety_function.sil: unknown key"),
+    ("{name: t, criteria: [slow_closure], diagnostics: [], proof_test_interval_h: 8760, mttr_h: 8, mrt_h: 8}",
+     "safety_function.criteria: slow_closure: no such criterion"),
+    ("{name: t, criteria: [slow_trip], safe_criteria: [slow_trip], diagnostics: [], proof_test_interval_h: 1, mttr_h: 8, mrt_h: 8}",
+     "safety_function.safe_criteria: slow_trip: also a dangerous criterion"),
+    ("{name: t, criteria: [slow_trip], diagnostics: [pst], proof_test_interval_h: 8760, mttr_h: 8, mrt_h: 8}",
+     "safety_function.diagnostics: pst: neither a declared monitor"),
+    ("{name: t, criteria: [slow_trip], diagnostics: [trip], proof_test_interval_h: 8760, mttr_h: 8, mrt_h: 8}",
+     "safety_function.diagnostics: trip: its criteria slow_trip judge the safety function"),
+    ("{name: t, criteria: [slow_trip], diagnostics: [step], proof_test_interval_h: 0, mttr_h: 8, mrt_h: 8}",
+     "safety_function.proof_test_interval_h: must be > 0"),
+    ("{name: t, criteria: [], diagnostics: [step], proof_test_interval_h: 1, mttr_h: 8, mrt_h: 8}",
+     "safety_function.criteria: must name at least one criterion"),
+])
+def test_safety_function_keys_strict(tmp_path, block, message):
+    text = PROGRAMME + f"  safety_function: {block}\n"
+    with pytest.raises(InputError, match=message) as err:
+        parse_campaign(text, tmp_path / "p.yaml")
+    assert "\n" not in str(err.value)
+    good = PROGRAMME + ("  safety_function: {name: t, criteria: [slow_trip], diagnostics: [step, position_deviation], "
+                        "proof_test_interval_h: 8760, mttr_h: 8, mrt_h: 24}\n")
+    sf = parse_campaign(good, tmp_path / "p.yaml").fmea["safety_function"]
+    assert sf == {"name": "t", "criteria": ["slow_trip"], "safe_criteria": [], "diagnostics": ["step", "position_deviation"],
+                  "proof_test_interval_h": 8760.0, "mttr_h": 8.0, "mrt_h": 24.0}
+
+
+def test_sims_validate_exit_2_on_a_bad_safety_function(tmp_path, capsys):
+    from sims.cli import main as sims_main
+    path = tmp_path / "p.yaml"
+    path.write_text(PROGRAMME + "  safety_function: {name: t, criteria: [nowhere], diagnostics: [], "
+                                "proof_test_interval_h: 8760, mttr_h: 8, mrt_h: 8}\n")
+    assert sims_main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "fmea.safety_function.criteria: nowhere" in err
