@@ -196,7 +196,7 @@ def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: lis
     pfd = tuple(pfd_avg_1oo1(u, d_, sf.proof_test_interval_h, sf.mrt_h, sf.mttr_h) for u, d_ in zip(du, dd))
     totals = {**{f"lambda_{k}": t[k] for k in CLASSES}, "lambda_S": s, "lambda_D": tuple(a + b for a, b in zip(dd, du)),
               "DC": dc, "SFF": sff, "PFDavg": pfd, "SIL": sil_band(pfd[0]),
-              "SIL_over_bound": f"{sil_band(pfd[2])} to {sil_band(pfd[1])}"}
+              "SIL_over_bound": f"{sil_band(pfd[1])} at its low end, {sil_band(pfd[2])} at its high end"}
     if not cls["credited_monitors"] and any(m in ctx.monitors for m in sf.diagnostics):
         notes.append("no diagnostic monitor passes the false-alarm gate: monitors detect nothing")
     no_ftti = [c.name for c in ctx.criteria if c.name in sf.criteria and c.ftti_s is None]
@@ -241,7 +241,7 @@ def figures_lines(f: Fmeda) -> list[str]:
         f"MTTR {sf.mttr_h:g} h): DC {fmt_p(t['DC'][0])} (bound {fmt_ci(*t['DC'][1:])}), "
         f"SFF {fmt_p(t['SFF'][0])} (bound {fmt_ci(*t['SFF'][1:])}), "
         f"PFDavg {fmt_p(pfd[0])} (bound {fmt_ci(*pfd[1:])}): {t['SIL'] or 'not computed'} band "
-        f"(IEC 61508-1 Table 2; over the bound: {t['SIL_over_bound']})",
+        f"(IEC 61508-1 Table 2; the bound: {t['SIL_over_bound']})",
     ] + [f"FMEDA: {n}" for n in f.notes]
 
 

@@ -278,6 +278,58 @@ def cause_occurrence(ctx: Context, family: str) -> dict:
             "rate_band": (low, high)}
 
 
+def pair_occurrence(ctx: Context, a: str, b: str) -> dict:
+    """O of the cause "a + b": both causes occur within the exposure time, independently: P = P_a P_b, each
+    1 - exp(-lambda T); the range takes both rates at the same end of their bands."""
+    one, two = cause_occurrence(ctx, a), cause_occurrence(ctx, b)
+    if one["O"] is None or two["O"] is None:
+        return {**(one if one["O"] is None else two), "p_cause": math.nan}
+    t = float(ctx.exposure_time_h)
+    ends = [cause_probability(x, t) * cause_probability(y, t) for x, y in zip(one["rate_band"], two["rate_band"])]
+    p = one["p_cause"] * two["p_cause"]
+    notes = "; ".join(x for x in (one["note"] and f"{a}: {one['note']}", two["note"] and f"{b}: {two['note']}") if x)
+    return {"O": ctx.occurrence.rate(p), "O_range": _rating_range(*(ctx.occurrence.rate(e) for e in ends)), "p_cause": p,
+            "rate": None, "note": notes}
+
+
+def interaction_candidates(frame: pd.DataFrame, ctx: Context, fams: list[str]) -> list[dict]:
+    """Pairs of co-present faults whose joint effect probability differs from the single-fault prediction.
+
+    For each pair (a, b) and criterion: the variants with exactly a and b present (status ok) give the joint
+    proportion with its Wilson interval; the prediction for independent causes is 1 - (1 - p_a)(1 - p_b) with p from
+    each family's single-fault evidence, its interval from the Wilson bounds of p_a and p_b (the expression rises in
+    both). A pair differs when the two intervals do not overlap; a family without single-fault variants has no
+    prediction and its pairs are not judged."""
+    present = ev.present_matrix(frame, fams)
+    ok = ev.ok_mask(frame)
+    two = present.sum(axis=1) == 2
+    single = {}
+    for f in fams:
+        mask, basis, _ = ev.evidence_set(frame, f, fams)
+        if basis == ev.SINGLE and mask.any():
+            single[f] = mask
+    out = []
+    for i, a in enumerate(fams):
+        for j in range(i + 1, len(fams)):
+            b = fams[j]
+            mask = two & present[:, i] & present[:, j] & ok
+            if a not in single or b not in single or not mask.any():
+                continue
+            for c in ctx.criteria:
+                hit = ev.violated(frame, c.name)
+                pa, pb = (ev.Proportion(int((hit & single[f]).sum()), int(single[f].sum())) for f in (a, b))
+                joint = ev.Proportion(int((hit & mask).sum()), int(mask.sum()))
+                (a_lo, a_hi), (b_lo, b_hi) = pa.interval, pb.interval
+                pred = 1 - (1 - pa.p) * (1 - pb.p)
+                pred_lo, pred_hi = 1 - (1 - a_lo) * (1 - b_lo), 1 - (1 - a_hi) * (1 - b_hi)
+                j_lo, j_hi = joint.interval
+                if j_lo > pred_hi or j_hi < pred_lo:
+                    out.append({"a": a, "b": b, "criterion": c.name, "mask": mask, "joint": joint,
+                                "prediction": (pred, pred_lo, pred_hi),
+                                "kind": "synergistic" if j_lo > pred_hi else "antagonistic"})
+    return out
+
+
 def monitor_credit(frame: pd.DataFrame, ctx: Context, fams: list[str]) -> None:
     """The false-alarm gate: each declared monitor's rate on healthy variants; over the limit, no D credit."""
     ctx.false_alarm = {m: ev.false_alarms(frame, fams, m) for m in ctx.monitors}
@@ -327,9 +379,10 @@ def detected_variants(frame: pd.DataFrame, ctx: Context, names: list[str], onset
 
 
 def rate_effect(frame: pd.DataFrame, ctx: Context, family: str, mask: np.ndarray, names: list[str], alarm_s: np.ndarray,
-                onset_s: np.ndarray) -> dict:
+                onset_s: np.ndarray, occurrence: dict | None = None) -> dict:
     """Ratings and evidence of ``family`` causing any of the criteria ``names`` (one name: one effect).
-    ``alarm_s``: the credited monitors' first alarm (``ev.alarm_time``); ``onset_s``: ``ev.onset_time``."""
+    ``alarm_s``: the credited monitors' first alarm (``ev.alarm_time``); ``onset_s``: ``ev.onset_time``;
+    ``occurrence``: O of another cause than the family alone (an interaction's pair, ``pair_occurrence``)."""
     crit = {c.name: c for c in ctx.criteria}
     eff = np.zeros(len(frame), dtype=bool)
     for name in names:
@@ -340,7 +393,7 @@ def rate_effect(frame: pd.DataFrame, ctx: Context, family: str, mask: np.ndarray
     lo, hi = p_eff.interval
     sevs = [crit[x].severity for x in names]
     s = None if any(v is None for v in sevs) else max(sevs)
-    occ = cause_occurrence(ctx, family)
+    occ = occurrence or cause_occurrence(ctx, family)
     notes = [occ["note"]] if occ["note"] else []
     o = occ["O"]
     hit = eff & mask
@@ -439,7 +492,36 @@ def build_worksheet(frame: pd.DataFrame, ctx: Context) -> list[dict]:
                      failure_effect="worst of: " + "; ".join(crit[x].effect for x in effects))
             r["note"] = "; ".join(x for x in (r["note"], "failure-chain row of the cause: the worst effect decides S", extra) if x)
             rows.append(r)
+    rows += interaction_rows(frame, ctx, fams, alarm_s, onset_s)
     return sort_rows(rows)
+
+
+def interaction_rows(frame: pd.DataFrame, ctx: Context, fams: list[str], alarm_s: np.ndarray, onset_s: np.ndarray) -> list[dict]:
+    """A worksheet row (row_kind "interaction", cause "a + b") per pair and criterion ``interaction_candidates`` finds,
+    rated like a single cause's row: S of the criterion, O of both causes occurring, D on the pair's effect variants."""
+    crit = {c.name: c for c in ctx.criteria}
+    rows = []
+    for x in interaction_candidates(frame, ctx, fams):
+        a, b, name = x["a"], x["b"], x["criterion"]
+        c = crit[name]
+        base = _base_row(ctx, a)
+        r = dict(base, **rate_effect(frame, ctx, a, x["mask"], [name], alarm_s, onset_s, pair_occurrence(ctx, a, b)))
+        pred, lo, hi = x["prediction"]
+        j_lo, j_hi = x["joint"].interval
+        r.update(row_key=f"{a}+{b}/{name}", family=f"{a}+{b}", criterion=name, row_kind="interaction",
+                 component=" + ".join(COMPONENTS.get(f, "not mapped") for f in (a, b)),
+                 failure_cause=f"{a} + {b}: " + " + ".join(FAMILIES[f].mechanism if f in FAMILIES else f for f in (a, b)),
+                 cause_detail="", failure_effect=c.effect, failure_mode=failure_mode_text(c, ctx), function=functions_of(ctx, [name]),
+                 evidence_basis="variants with exactly these two faults present",
+                 lambda_per_h="; ".join(fmt_p(ctx.faults[f].occurrence_per_hour) if f in ctx.faults and
+                                        ctx.faults[f].occurrence_per_hour is not None else "" for f in (a, b)),
+                 lambda_error_factor="", lambda_source="both causes' rates (O: both occur within the exposure)")
+        r["note"] = "; ".join(v for v in (
+            f"interaction ({x['kind']}): joint P {x['joint'].k}/{x['joint'].n} {fmt_ci(j_lo, j_hi)} against the "
+            f"single-fault prediction 1 - (1 - p_a)(1 - p_b) = {fmt_p(pred)} {fmt_ci(lo, hi)}",
+            f"criterion {name}: metric {c.metric}", r["note"]) if v)
+        rows.append(r)
+    return rows
 
 
 def sort_rows(rows: list[dict]) -> list[dict]:

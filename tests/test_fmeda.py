@@ -179,3 +179,40 @@ def test_sims_validate_exit_2_on_a_bad_safety_function(tmp_path, capsys):
     assert sims_main(["validate", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "fmea.safety_function.criteria: nowhere" in err
+
+
+# --- interaction rows ------------------------------------------------------------------------------------------
+
+
+def interaction_rows_frame() -> list[dict]:
+    rows = []
+    # single-fault evidence: leakage 1 of 10 tracking, decalibration 1 of 10, spool sticking 5 of 10
+    rows += [variant({"leakage": 0.5}, tracking=(i == 0), exceed=1.0 if i == 0 else INF) for i in range(10)]
+    rows += [variant({"decalibration": 0.5}, tracking=(i == 0), exceed=1.0 if i == 0 else INF) for i in range(10)]
+    rows += [variant({"spool_sticking": 1.0}, tracking=(i < 5), exceed=1.0 if i < 5 else INF) for i in range(10)]
+    # leakage + decalibration: 10 of 10 tracking. Prediction 1 - 0.9 * 0.9 = 0.19, its interval from Wilson(1, 10)
+    # = [0.0179, 0.404]: [0.0355, 0.645]; the joint's Wilson(10, 10) = [0.722, 1]: no overlap -> an interaction row
+    rows += [variant({"leakage": 0.5, "decalibration": 0.5}, tracking=True, exceed=1.0, pos_alarm=0.5) for _ in range(10)]
+    # leakage + spool sticking: 5 of 10. Prediction 1 - 0.9 * 0.5 = 0.55: Wilson(5, 10) overlaps it -> no row
+    rows += [variant({"leakage": 0.5, "spool_sticking": 1.0}, tracking=(i < 5), exceed=1.0 if i < 5 else INF)
+             for i in range(10)]
+    # three faults at once are never used for a pair
+    rows += [variant({"leakage": 0.5, "decalibration": 0.5, "spool_sticking": 1.0}) for _ in range(10)]
+    return rows
+
+
+def test_interaction_rows_synergistic_pair_only(tmp_path):
+    rep = build_report(write_results(tmp_path / "res", interaction_rows_frame()), make_figures=False)
+    inter = [r for r in rep.rows if r["row_kind"] == "interaction"]
+    assert [r["row_key"] for r in inter] == ["decalibration+leakage/tracking"]
+    (r,) = inter
+    assert r["failure_cause"].startswith("decalibration + leakage") and (r["variants"], r["effect_variants"]) == (10, 10)
+    lo, hi = wilson_interval(1, 10)
+    assert f"= {0.19:.3g} [{1 - (1 - lo) ** 2:.3g}, {1 - (1 - hi) ** 2:.3g}]" in r["note"] and "synergistic" in r["note"]
+    # rated like the others: S 6; O of both causes within 1000 h: (1 - e^-0.02)(1 - e^-0.01) = 1.97e-4 -> 4 (FMEA-4
+    # band [1e-4, 5e-4)); D: all 10 alarmed at 0.5 s, before the exceedance at 1 s -> 10 of 10 -> 1
+    p = (1 - math.exp(-2e-5 * 1000)) * (1 - math.exp(-1e-5 * 1000))
+    assert r["p_cause"] == f"{p:.3g}"
+    assert (r["S"], r["O"], r["D"]) == (6, 4, 1)
+    assert r["AP"] == rep.ctx.ap.priority(6, r["O"], 1)
+    assert rep.worksheet.set_index("row_key").loc["decalibration+leakage/tracking", "row_kind"] == "interaction"
