@@ -12,8 +12,8 @@ Each single-fault evidence variant of a family (``evidence.evidence_set``, as th
 * dangerous (D): it violates a criterion of ``criteria`` (the safety function fails on demand);
 * safe (S): not dangerous, and it violates a criterion of ``safe_criteria`` (it fails to the safe state, e.g. a
   spurious closure);
-* no effect (NE): neither. IEC 61508-4:2010 3.6.13 defines the no-effect failure and IEC 61508-2:2010 Annex C
-  leaves it out of the SFF (the 2000 edition counted it as safe, which inflated the SFF): here it is left out of
+* no effect (NE): neither. IEC 61508:2010 introduced the no-effect failure and does not count it in the SFF (under
+  the first edition such failures were commonly counted safe, which inflated the SFF): here it is left out of
   lambda_S, of the SFF and of the PFDavg, and shown in its own column.
 
 and a dangerous variant is detected (DD) when, for every dangerous criterion it violates, a diagnostic catches it:
