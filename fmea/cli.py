@@ -1,4 +1,4 @@
-"""The ``fmea`` command line: ``fmea report RESULTS_FOLDER [--out DIR] [--format html,md,csv] [--actions FILE]`` and
+"""The ``fmea`` command line: ``fmea report RESULTS_FOLDER [--out DIR] [--format html,md,csv,xlsx] [--actions FILE]`` and
 ``fmea diff OLD NEW`` (two reports' worksheet.csv: the rows and ratings that changed).
 
 Bad input answers one line on stderr naming the file/column/argument and exits with status 2;
@@ -58,7 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="worksheet, evidence, criticality and sensitivity from a results folder")
     p.add_argument("folder", help="results folder of `sims run`")
     p.add_argument("--out", help="output folder (default: RESULTS_FOLDER/fmea_report)")
-    p.add_argument("--format", default="html,md,csv", help="comma-separated: html, md, csv (PNG figures are always written)")
+    p.add_argument("--format", default="html,md,csv,xlsx",
+                   help="comma-separated: html, md, csv, xlsx (PNG figures are always written)")
     p.add_argument("--actions", help="YAML of recommended actions merged by row key (docs/fmea.md)")
     p.set_defaults(func=cmd_report)
     d = sub.add_parser("diff", help="rows and ratings that changed between two reports (their worksheet.csv)")

@@ -1,4 +1,5 @@
-"""Write a ``Report``: self-contained report.html (figures as base64 PNG), report.md, worksheet.csv, PNGs."""
+"""Write a ``Report``: self-contained report.html (figures as base64 PNG), report.md, worksheet.csv (and fmeda.csv),
+report.xlsx (``fmea.xlsx``), PNGs."""
 from __future__ import annotations
 
 import base64
@@ -11,7 +12,7 @@ import pandas as pd
 from .fmeda import figures_frame, figures_lines, fmeda_frame
 from .worksheet import WORKSHEET_COLUMNS
 
-FORMATS = ("html", "md", "csv")
+FORMATS = ("html", "md", "csv", "xlsx")
 # The form as the reader sees it (AIAG & VDA 2019 DFMEA, steps 2-6); every column is in worksheet.csv.
 SHOWN = ["component", "function", "failure_effect", "failure_mode", "failure_cause", "prevention_controls",
          "detection_controls", "S", "O", "D", "AP", "RPN", "recommended_action", "responsibility", "target_date", "status",
@@ -308,6 +309,10 @@ def write_report(r, out: Path, formats: tuple = FORMATS) -> list[Path]:
         if r.fmeda is not None:
             atomic_write_bytes(out / "fmeda.csv", fmeda_frame(r.fmeda).to_csv(index=False).encode())
             written.append(out / "fmeda.csv")
+    if "xlsx" in formats:
+        from .xlsx import to_xlsx
+        atomic_write_bytes(out / "report.xlsx", to_xlsx(r))
+        written.append(out / "report.xlsx")
     if "md" in formats:
         atomic_write_bytes(out / "report.md", to_markdown(r).encode())
         written.append(out / "report.md")

@@ -216,3 +216,36 @@ def test_interaction_rows_synergistic_pair_only(tmp_path):
     assert (r["S"], r["O"], r["D"]) == (6, 4, 1)
     assert r["AP"] == rep.ctx.ap.priority(6, r["O"], 1)
     assert rep.worksheet.set_index("row_key").loc["decalibration+leakage/tracking", "row_kind"] == "interaction"
+
+
+# --- report.xlsx -----------------------------------------------------------------------------------------------
+
+
+def test_xlsx_matches_the_worksheet(fmeda_report, tmp_path):
+    openpyxl = pytest.importorskip("openpyxl")
+    from fmea.render import write_report
+    write_report(fmeda_report, tmp_path / "out", ("xlsx",))
+    wb = openpyxl.load_workbook(tmp_path / "out" / "report.xlsx")
+    assert wb.sheetnames == ["DFMEA", "evidence", "criticality", "coverage", "FMEDA"]
+    ws = wb["DFMEA"]
+    col_a = [ws.cell(row=i, column=1).value for i in range(1, ws.max_row + 1)]
+    assert col_a[0] == "FMEA / FMECA report: synthetic"
+    assert any(str(v).startswith("team: not stated; date: not stated; revision: not stated") for v in col_a)
+    header = col_a.index("row")
+    heads = [c.value for c in ws[header + 1]]
+    assert heads[:3] == ["row", "component", "function"] and "failure mode (FM)" in heads
+    assert ws.freeze_panes == f"B{header + 2}"
+    keys = [r["row_key"] for r in fmeda_report.rows]
+    assert col_a[header + 1:header + 1 + len(keys)] == keys  # the form's order: by AP, then RPN
+    ap, s, rpn = heads.index("AP") + 1, heads.index("S") + 1, heads.index("RPN") + 1
+    for i, r in enumerate(fmeda_report.rows, start=header + 2):
+        assert ws.cell(row=i, column=ap).value == (r["AP"] or None)
+        assert ws.cell(row=i, column=s).value == r["S"] and ws.cell(row=i, column=rpn).value == r["RPN"]
+    # leakage/tracking: S 6, O 6 (1 - e^-0.01 = 0.00995), D: 3 of 4 within the 1 s FTTI = 0.75 -> 6; AP M: amber
+    i = header + 2 + keys.index("leakage/tracking")
+    assert (ws.cell(row=i, column=s).value, ws.cell(row=i, column=ap).value) == (6, "M")
+    assert ws.cell(row=i, column=ap).fill.fgColor.rgb.endswith("F8D98B")
+    f = wb["FMEDA"]
+    values = [[c.value for c in row] for row in f.iter_rows()]
+    dc = next(row for row in values if row[0] == "DC = lambda_DD / lambda_D")
+    assert dc[1] == f"{23 / 45:.3g}"
