@@ -48,7 +48,7 @@ from .worksheet import fmt_ci, fmt_p, rate_band
 CLASSES = ("DD", "DU", "SD", "SU", "NE")
 # IEC 61508-1:2010 Table 2, low demand mode: PFDavg bands (lower edge inclusive) and their SIL.
 SIL_BANDS_LOW_DEMAND = ((1e-5, 1e-4, "SIL 4"), (1e-4, 1e-3, "SIL 3"), (1e-3, 1e-2, "SIL 2"), (1e-2, 1e-1, "SIL 1"))
-ASSUMED_DU = "assumed DU: not exercised (no criterion violated), the whole rate counted dangerous undetected"
+ASSUMED_DU = "assumed DU: not exercised (no criterion violated, or no variant), the whole rate counted dangerous undetected"
 
 
 @dataclass(frozen=True)
@@ -146,25 +146,31 @@ def _ratio_bounds(num: tuple, den_other: tuple) -> tuple:
     return f(x, y), f(x_lo, y_hi), f(x_hi, y_lo)
 
 
-def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: list[str]) -> Fmeda:
-    """The FMEDA from the results frame; ``not_exercised``: the worksheet's NOT EXERCISED families."""
+def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: list[str], rare: dict | None = None) -> Fmeda:
+    """The FMEDA from the results frame; ``not_exercised``: the worksheet's NOT EXERCISED families; ``rare``: the
+    manifest's ``rare`` entry of a rare-event campaign, whose weighted variants give the fractions
+    (``rare_rows.weighted_estimate``: P(class | only f present), with the CoV-based interval instead of Wilson's)."""
+    from .rare_rows import only_present_mask, only_present_probability, weighted_estimate
     fams = ev.families(frame)
     cls = classify(frame, ctx, sf)
     kinds = {"DD": cls["detected"], "DU": cls["dangerous"] & ~cls["detected"], "SD": cls["safe_detected"],
              "SU": cls["safe"] & ~cls["safe_detected"]}
-    rows, notes = [], []
+    kinds["NE"] = ~(kinds["DD"] | kinds["DU"] | kinds["SD"] | kinds["SU"])
+    rows, notes, unbounded, assumed_families = [], [], [], []
     sums = {k: [0.0, 0.0, 0.0] for k in CLASSES}  # point, low, high
     for family in fams:
         fault = ctx.faults.get(family)
         lam = fault.occurrence_per_hour if fault is not None else None
         mask, basis, _ = ev.evidence_set(frame, family, fams)
+        if rare is not None:  # the weighted fractions are conditional on this fault alone: no multi-fault fallback
+            mask, basis = only_present_mask(frame, family, fams) & ev.ok_mask(frame), ev.SINGLE
         n = int(mask.sum())
         counts = {k: int((v & mask).sum()) for k, v in kinds.items()}
-        counts["NE"] = n - sum(counts.values())
         row = {"family": family, "lambda_per_h": lam, "EF": fault.occurrence_error_factor if fault else None,
                "variants": n, **{f"k_{k}": counts[k] for k in CLASSES}, "basis": basis, "note": ""}
         assumed = family in not_exercised or n == 0
         if assumed:
+            assumed_families.append(family)
             counts = {k: 0 for k in CLASSES}
             counts["DU"] = n = max(n, 1)
             row["note"] = ASSUMED_DU
@@ -174,18 +180,33 @@ def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: lis
             rows.append(row)
             continue
         low, high = rate_band(lam, fault.occurrence_error_factor)
+        fraction = {}
         for k in CLASSES:
-            p = ev.Proportion(counts[k], n)
-            w_lo, w_hi = (p.p, p.p) if assumed else p.interval
-            point, lo, hi = lam * p.p, low * w_lo, high * w_hi
+            if rare is not None and not assumed:
+                est = weighted_estimate(frame, rare["method"], kinds[k] & mask, only_present_probability(ctx, family, fams))
+                w_lo, w_hi = est.interval if est.p > 0 else (0.0, 0.0)
+                if est.p == 0:
+                    unbounded.append(f"{family} {k}")
+                fraction[k] = est.p
+            else:
+                p = ev.Proportion(counts[k], n)
+                w_lo, w_hi = (p.p, p.p) if assumed else p.interval
+                fraction[k] = p.p
+            point, lo, hi = lam * fraction[k], low * w_lo, high * w_hi
             row[f"lambda_{k}"], row[f"lambda_{k}_bound"] = point, (lo, hi)
             for i, v in enumerate((point, lo, hi)):
                 sums[k][i] += v
-        d = counts["DD"] + counts["DU"]
-        row["DC"] = counts["DD"] / d if d else math.nan
+        d = fraction["DD"] + fraction["DU"]
+        row["DC"] = fraction["DD"] / d if d else math.nan
+        if rare is not None and not assumed:
+            row["basis"] = "weighted rare-event variants (fractions P(class | only this fault), CoV-based intervals)"
         rows.append(row)
-    if not_exercised:
-        notes.append(f"not exercised, counted dangerous undetected (conservative): {', '.join(not_exercised)}")
+    if unbounded:
+        notes.append("weighted estimate 0 (no variant of the class), its bound not estimable and shown as 0: "
+                     + ", ".join(unbounded))
+    if assumed_families:
+        notes.append(f"not exercised (no effect, or no single-fault variant), counted dangerous undetected (conservative): "
+                     f"{', '.join(assumed_families)}")
     t = {k: tuple(v) for k, v in sums.items()}
     dd, du, sd, su = t["DD"], t["DU"], t["SD"], t["SU"]
     s = tuple(a + b for a, b in zip(sd, su))

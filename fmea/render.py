@@ -43,6 +43,12 @@ def header_lines(r) -> list[str]:
         f"item: {c.item}; subsystem: actuator (model {c.model}); function: {c.function}; exposure time {exposure}",
         f"detection controls: {detection_text(c)}",
     ]
+    if r.rare is not None:
+        res = r.rare["result"]
+        lines.append(f"RARE-EVENT campaign ({r.rare['method']} on criterion {r.rare['criterion']}): P = {res['probability']:.3g}, "
+                     f"CoV {res['cov']:.3g}, 95 % [{res['interval'][0]:.3g}, {res['interval'][1]:.3g}], {res['variants']:,} calls, "
+                     f"{res['runs']} runs. The variants are weighted: the rows of that criterion and the FMEDA use the weights; "
+                     "the evidence, baseline, coverage, criticality and sensitivity tables (counts) are not computed")
     return lines
 
 

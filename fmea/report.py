@@ -26,9 +26,11 @@ from .fmeda import Fmeda, build_fmeda, safety_function_from
 from .ratings import load_ap_table, load_rating_table, load_severity_table, resolve_table
 from .sensitivity import inputs, rank_correlations
 from .actions import load_actions, merge_actions
+from .rare_rows import build_rare_worksheet
 from .worksheet import (Context, build_worksheet, context_from_campaign, coverage_matrix, criticality_table, rate_effect,
                         untested_functions, worksheet_frame)
 
+RARE_COLUMNS = ("weight", "level", "margin")  # a rare-event campaign's weighted variants (docs/rare.md)
 NEEDED_METRICS = ("metric_position_alarm_time_s", "metric_pressure_alarm_time_s", "metric_tracking_exceed_time_s")
 
 
@@ -58,6 +60,7 @@ class Report:
     expected_faults: float  # sum of lambda T over the rated families: the bound of sum Cr
     tables: list  # (role, path, sha256[:12], source text)
     fmeda: Fmeda | None = None  # of fmea.safety_function (fmea/fmeda.py); None when the campaign names none
+    rare: dict | None = None  # the manifest's rare-event entry (method, criterion, result) of a rare-event folder
     figures: dict = field(default_factory=dict)  # file name -> PNG bytes
     fragility: dict = field(default_factory=dict)  # family -> {effect: frame}
 
@@ -69,7 +72,7 @@ def _columns(folder: Path, manifest: dict) -> list[str]:
         raise InputError(f"{folder}: no finished chunks yet (no results to report)")
     names = pq.ParquetFile(folder / chunks[0][1]["file"]).schema_arrow.names
     per_test_alarms = tuple("." + m[len("metric_"):] for m in ev.MONITOR_COLUMNS.values())  # metric_<test>.<alarm>
-    keep = [n for n in names if n in ("variant", "failed", "status") or n.startswith(("param_", "fault_", "fail_"))
+    keep = [n for n in names if n in ("variant", "failed", "status", *RARE_COLUMNS) or n.startswith(("param_", "fault_", "fail_"))
             or n in NEEDED_METRICS or (n.startswith("metric_") and n.endswith(per_test_alarms))]
     for n in ("status", "failed", *NEEDED_METRICS):
         if n not in names:
@@ -136,9 +139,9 @@ def _baseline(frame: pd.DataFrame, ctx: Context, fams: list[str]) -> pd.DataFram
 def build_report(folder: str | Path, make_figures: bool = True, actions: str | Path | None = None) -> Report:
     folder = Path(folder)
     manifest, _paths, _complete = verify(folder)  # every listed chunk checked: a damaged folder is one line
-    if "rare" in manifest:  # subset / IS variants are a weighted, deliberately biased sample: counts would mislead
-        raise InputError(f"{folder}: rare-event results ({manifest['rare']['method']}); the FMEA report does not use "
-                         f"weighted variants yet: `sims summary {folder}` prints the estimate")
+    rare = manifest.get("rare")  # subset / IS variants are a weighted, deliberately biased sample (fmea/rare_rows.py)
+    if rare is not None and not rare.get("result"):
+        raise InputError(f"{folder}: rare-event run not finished (no estimate yet): rerun `sims run` on its campaign")
     frame = load(folder, columns=_columns(folder, manifest))
     campaign, anchors = _campaign(folder, frame, manifest)
     sources = {k: resolve_table(k, campaign.fmea, anchors)
@@ -149,18 +152,25 @@ def build_report(folder: str | Path, make_figures: bool = True, actions: str | P
     severity = load_severity_table(sources["severity_table"])
     ctx = context_from_campaign(campaign, occurrence, detection, ap, severity)
     fams = ev.families(frame)
-    rows = build_worksheet(frame, ctx)  # also decides which monitors earn credit (ctx.credited)
+    # both also decide which monitors earn credit (ctx.credited)
+    rows = build_worksheet(frame, ctx) if rare is None else build_rare_worksheet(frame, ctx, rare)
     alarm_s = ev.alarm_time(frame, ctx.credited)
     if actions is not None:
         merge_actions(rows, load_actions(actions), actions, ap)
-    crit_table = criticality_table(frame, ctx)
     rated = [f for f in fams if f in ctx.faults and ctx.faults[f].occurrence_per_hour is not None]
     expected = sum(ctx.faults[f].occurrence_per_hour for f in rated) * float(ctx.exposure_time_h or 0.0)
     ok = ev.ok_mask(frame)
-    effects = {c.name: ev.violated(frame, c.name)[ok] for c in ctx.criteria}
-    if len(effects) > 1:
-        effects[ev.ANY_EFFECT] = ev.violated(frame, ev.ANY_EFFECT)[ok]
-    corr = rank_correlations({k: v[ok] for k, v in inputs(frame).items()}, effects)
+    if rare is None:
+        effects = {c.name: ev.violated(frame, c.name)[ok] for c in ctx.criteria}
+        if len(effects) > 1:
+            effects[ev.ANY_EFFECT] = ev.violated(frame, ev.ANY_EFFECT)[ok]
+        corr = rank_correlations({k: v[ok] for k, v in inputs(frame).items()}, effects)
+        tables = {"evidence": _evidence_table(frame, ctx, fams, alarm_s), "baseline": _baseline(frame, ctx, fams),
+                  "criticality": criticality_table(frame, ctx), "coverage": coverage_matrix(frame, ctx)}
+    else:  # counts over a biased sample would mislead: a rare-event folder gets its weighted rows and FMEDA only
+        corr = pd.DataFrame(columns=["effect", "input", "rho", "ci_low", "ci_high", "n"])
+        tables = {"evidence": pd.DataFrame(), "baseline": pd.DataFrame(columns=["quantity", "k", "n", "p", "ci95", "verdict"]),
+                  "criticality": criticality_table(frame.iloc[:0], ctx), "coverage": pd.DataFrame()}
     function = safety_function_from(campaign.fmea)
     not_exercised = [r["family"] for r in rows if r["row_kind"] == "not exercised"]
     report = Report(
@@ -170,13 +180,13 @@ def build_report(folder: str | Path, make_figures: bool = True, actions: str | P
         results_code_version=str(manifest.get("code_version", "")), report_code_version=code_version(),
         generated=_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         n_ok=int(ok.sum()), n_numerics_failed=int((~ok).sum()), ctx=ctx, rows=rows, worksheet=worksheet_frame(rows),
-        evidence=_evidence_table(frame, ctx, fams, alarm_s), baseline=_baseline(frame, ctx, fams),
-        correlations=corr, criticality=crit_table, coverage=coverage_matrix(frame, ctx),
+        evidence=tables["evidence"], baseline=tables["baseline"], correlations=corr, criticality=tables["criticality"],
+        coverage=tables["coverage"],
         untested_functions=untested_functions(ctx), expected_faults=expected,
         tables=[(k, str(v), _sha(v), t.source) for (k, v), t in zip(sources.items(), (occurrence, detection, ap, severity))],
-        fmeda=build_fmeda(frame, ctx, function, not_exercised) if function is not None else None,
+        fmeda=build_fmeda(frame, ctx, function, not_exercised, rare) if function is not None else None, rare=rare,
     )
-    for family in fams:
+    for family in (fams if rare is None else []):
         mask, basis, _ = ev.evidence_set(frame, family, fams)
         if not mask.any():
             continue

@@ -103,7 +103,7 @@ def test_fmeda_on_the_first_screen_and_in_the_exports(fmeda_report, tmp_path):
     from fmea.render import summary_lines, to_html, write_report
     line = next(x for x in summary_lines(fmeda_report) if x.startswith("FMEDA of 'trip protection'"))
     assert "DC 0.511" in line and "SFF 0.577" in line and "PFDavg 0.0967" in line and "SIL 1 band" in line
-    assert any("not exercised, counted dangerous undetected" in x and "spring_loss" in x for x in summary_lines(fmeda_report))
+    assert any("counted dangerous undetected (conservative): spring_loss" in x for x in summary_lines(fmeda_report))
     assert "FMEDA of the safety function: trip protection" in to_html(fmeda_report)
     write_report(fmeda_report, tmp_path / "out", ("csv", "md"))
     csv = pd.read_csv(tmp_path / "out" / "fmeda.csv").set_index("family")
@@ -249,3 +249,83 @@ def test_xlsx_matches_the_worksheet(fmeda_report, tmp_path):
     values = [[c.value for c in row] for row in f.iter_rows()]
     dc = next(row for row in values if row[0] == "DC = lambda_DD / lambda_D")
     assert dc[1] == f"{23 / 45:.3g}"
+
+
+# --- rare-event rows -------------------------------------------------------------------------------------------
+
+
+def rare_rows_frame() -> list[dict]:
+    """Two subset-simulation runs (weights of each run sum to 1/2; levels restart at 0): margin <= 0 is the effect."""
+    def v(faults, w, level, margin, alarm=INF):
+        row = variant(faults, tracking=margin <= 0, exceed=0.5 if margin <= 0 else INF, pos_alarm=alarm)
+        row.update(weight=w, level=level, margin=margin)
+        return row
+    run0 = [v({}, 0.4, 0, 1.0), v({"leakage": 0.5}, 0.05, 0, 0.5), v({"leakage": 0.5}, 0.025, 1, -0.1),
+            v({"leakage": 0.5}, 0.025, 1, -0.2, alarm=0.3)]
+    run1 = [v({}, 0.4, 0, 2.0), v({"leakage": 0.5}, 0.05, 0, 0.3), v({"leakage": 0.5}, 0.025, 1, -0.05),
+            v({}, 0.025, 1, -0.3)]
+    return run0 + run1
+
+
+def write_rare_results(folder: Path) -> Path:
+    import json
+    write_results(folder, rare_rows_frame())
+    manifest = json.loads((folder / "_manifest.json").read_text())
+    manifest["rare"] = {"method": "subset", "criterion": "tracking", "target_cov": 0.2, "max_variants": 100,
+                        "result": {"probability": 0.1, "cov": 0.2, "interval": [0.06, 0.15], "variants": 8, "runs": 2,
+                                   "levels_per_run": [2, 2], "numerics_failed": 0, "converged": True}}
+    (folder / "_manifest.json").write_text(json.dumps(manifest))
+    return folder
+
+
+def test_rare_event_rows_hand_computed(tmp_path, monkeypatch):
+    from scipy import stats
+    campaign_with(monkeypatch, ('effect: "position deviates", severity: 6',
+                                'effect: "position deviates", severity: 6, ftti_s: 1.0'),
+                  ("  false_alarm_limit: 0.5", SAFETY.replace("safe_criteria: [offset]", "safe_criteria: []")
+                   + "  false_alarm_limit: 0.5"))
+    rep = build_report(write_rare_results(tmp_path / "rare"), make_figures=False)
+    rows = {r["row_key"]: r for r in rep.rows}
+    assert set(rows) == {"all/tracking", "leakage/tracking", "spool_sticking/tracking", "spring_loss/tracking",
+                         "decalibration/tracking", "none/tracking"}  # contamination: presence 0, no row
+    whole = rows["all/tracking"]
+    assert whole["p_effect"] == "0.1" and whole["p_effect_ci95"] == "[0.06, 0.15]" and whole["row_kind"] == "rare-event estimate"
+    assert "subset simulation" in whole["evidence_basis"] and "CoV 0.2" in whole["evidence_basis"] and "8 calls" in whole["evidence_basis"]
+    # P(only leakage) = 0.2 (1 - 0.1)(1 - 0.1)(1 - 0.2)(1 - 0) = 0.1296; P(effect, only leakage) = 0.025 + 0.025 + 0.025
+    leak = rows["leakage/tracking"]
+    p = 0.075 / 0.1296
+    assert leak["_p_effect"] == pytest.approx(p, rel=1e-12)
+    # per run: 2 x 0.05 / 0.1296 and 2 x 0.025 / 0.1296, i.e. 2x and x: mean 1.5x, sd x / sqrt 2, CoV = 1/3
+    assert leak["_cov"] == pytest.approx(1 / 3, rel=1e-12)
+    s = math.sqrt(math.log(1 + 1 / 9))
+    t = stats.t.ppf(0.975, 1)
+    assert leak["_ci"] == pytest.approx((p * math.exp(-t * s), p * math.exp(t * s)), rel=1e-12)
+    assert "rare-event estimate, weighted" in leak["note"] and "CoV 0.333" in leak["note"]
+    # P(detect | effect): 0.025 of 0.075 (the alarm at 0.3 s, within the 1 s FTTI) = 1/3 -> D 8 ([0.2, 0.4)); S 6, O 6
+    assert (leak["S"], leak["O"], leak["D"]) == (6, 6, 8) and leak["AP"] == rep.ctx.ap.priority(6, 6, 8)
+    # tolerances alone: P(no fault) = 0.9 * 0.9 * 0.8 * 0.8 = 0.5184; only run 1 shows it: per run (0, 2x): CoV 1
+    none = rows["none/tracking"]
+    assert none["_p_effect"] == pytest.approx(0.025 / 0.5184, rel=1e-12) and none["_cov"] == pytest.approx(1.0, rel=1e-12)
+    assert rows["spring_loss/tracking"]["p_effect"] == "" and "not estimable" in rows["spring_loss/tracking"]["note"]
+    # the FMEDA from the weights: leakage's lambda_DD = 1e-5 x 0.025 / 0.1296, lambda_DU = 1e-5 x 0.05 / 0.1296;
+    # families with no single-fault variant count wholly DU: spool sticking 5e-6, spring loss 1e-6, decalibration 2e-5,
+    # contamination 2e-5
+    t = rep.fmeda.totals
+    assert t["lambda_DD"][0] == pytest.approx(1e-5 * 0.025 / 0.1296, rel=1e-12)
+    assert t["lambda_DU"][0] == pytest.approx(1e-5 * 0.05 / 0.1296 + 5e-6 + 1e-6 + 2e-5 + 2e-5, rel=1e-12)
+    from fmea.render import header_lines, to_html
+    assert any(x.startswith("RARE-EVENT campaign (subset on criterion tracking): P = 0.1, CoV 0.2") for x in header_lines(rep))
+    assert "rare-event estimate" in to_html(rep)
+
+
+def test_fmea_report_on_a_rare_folder_cli(tmp_path, capsys):
+    folder = write_rare_results(tmp_path / "rare")
+    assert fmea_main(["report", str(folder), "--out", str(tmp_path / "out")]) == 0
+    assert (tmp_path / "out" / "report.xlsx").exists() and (tmp_path / "out" / "report.html").exists()
+    import json
+    manifest = json.loads((folder / "_manifest.json").read_text())
+    manifest["rare"]["result"] = None
+    (folder / "_manifest.json").write_text(json.dumps(manifest))
+    capsys.readouterr()
+    assert fmea_main(["report", str(folder), "--out", str(tmp_path / "out2")]) == 2
+    assert "rare-event run not finished" in capsys.readouterr().err
