@@ -207,6 +207,14 @@ def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: lis
     if assumed_families:
         notes.append(f"not exercised (no effect, or no single-fault variant), counted dangerous undetected (conservative): "
                      f"{', '.join(assumed_families)}")
+    # Tolerances alone (no fault): a per-demand probability of the design, not a random hardware failure rate
+    healthy = ev.fault_free(frame, fams)
+    if rare is not None:
+        est = weighted_estimate(frame, rare["method"], cls["dangerous"] & healthy, only_present_probability(ctx, None, fams))
+        totals_healthy = (est.p, *est.interval, "weighted rare-event estimate")
+    else:
+        p = ev.Proportion(int((cls["dangerous"] & healthy).sum()), int(healthy.sum()))
+        totals_healthy = (p.p, *p.interval, f"{p.k} of {p.n} fault-free variants")
     t = {k: tuple(v) for k, v in sums.items()}
     dd, du, sd, su = t["DD"], t["DU"], t["SD"], t["SU"]
     s = tuple(a + b for a, b in zip(sd, su))
@@ -217,7 +225,8 @@ def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: lis
     pfd = tuple(pfd_avg_1oo1(u, d_, sf.proof_test_interval_h, sf.mrt_h, sf.mttr_h) for u, d_ in zip(du, dd))
     totals = {**{f"lambda_{k}": t[k] for k in CLASSES}, "lambda_S": s, "lambda_D": tuple(a + b for a, b in zip(dd, du)),
               "DC": dc, "SFF": sff, "PFDavg": pfd, "SIL": sil_band(pfd[0]),
-              "SIL_over_bound": f"{sil_band(pfd[1])} at its low end, {sil_band(pfd[2])} at its high end"}
+              "SIL_over_bound": f"{sil_band(pfd[1])} at its low end, {sil_band(pfd[2])} at its high end",
+              "P_dangerous_no_fault": totals_healthy}
     if not cls["credited_monitors"] and any(m in ctx.monitors for m in sf.diagnostics):
         notes.append("no diagnostic monitor passes the false-alarm gate: monitors detect nothing")
     no_ftti = [c.name for c in ctx.criteria if c.name in sf.criteria and c.ftti_s is None]
@@ -263,7 +272,15 @@ def figures_lines(f: Fmeda) -> list[str]:
         f"SFF {fmt_p(t['SFF'][0])} (bound {fmt_ci(*t['SFF'][1:])}), "
         f"PFDavg {fmt_p(pfd[0])} (bound {fmt_ci(*pfd[1:])}): {t['SIL'] or 'not computed'} band "
         f"(IEC 61508-1 Table 2; the bound: {t['SIL_over_bound']})",
-    ] + [f"FMEDA: {n}" for n in f.notes]
+    ] + [f"FMEDA: {n}" for n in f.notes] + _healthy_line(t["P_dangerous_no_fault"])
+
+
+def _healthy_line(figure: tuple) -> list[str]:
+    p, lo, hi, basis = figure
+    if not math.isfinite(p):
+        return ["FMEDA: no fault-free variant: whether tolerances alone fail the function on demand is not measured"]
+    return [f"FMEDA: tolerances alone (no fault) fail the function on demand with P = {fmt_p(p)} {fmt_ci(lo, hi)} "
+            f"({basis}; a property of the design, not in PFDavg)"]
 
 
 def figures_frame(f: Fmeda) -> pd.DataFrame:
@@ -275,5 +292,8 @@ def figures_frame(f: Fmeda) -> pd.DataFrame:
              "PFDavg": "PFDavg = lambda_DU (T1/2 + MRT) + lambda_DD MTTR"}
     rows = [{"figure": label, "value": fmt_p(t[k][0]), "bound": fmt_ci(*t[k][1:])} for k, label in names.items()]
     rows.append({"figure": "SIL band of PFDavg (low demand)", "value": t["SIL"], "bound": t["SIL_over_bound"]})
+    p, lo, hi, basis = t["P_dangerous_no_fault"]
+    rows.append({"figure": f"P(dangerous on demand | no fault): tolerances alone, {basis}; not in PFDavg (a systematic "
+                           "property of the design, not a random failure rate)", "value": fmt_p(p), "bound": fmt_ci(lo, hi)})
     return pd.DataFrame(rows)
 

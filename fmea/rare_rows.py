@@ -68,7 +68,10 @@ def weighted_estimate(frame: pd.DataFrame, method: str, event: np.ndarray, given
         terms = x[final] * n / given_probability  # w_i = ratio_i / N
         cov = float(terms.std(ddof=1) / (math.sqrt(n) * p)) if n > 1 else math.nan
         z = None
-    return WeightedEstimate(p, cov, lognormal_interval(p, cov, z) if math.isfinite(cov) else (math.nan, math.nan))
+    if not math.isfinite(cov):
+        return WeightedEstimate(p, cov, (math.nan, math.nan))
+    low, high = lognormal_interval(p, cov, z)
+    return WeightedEstimate(p, cov, (low, min(high, 1.0) if p <= 1.0 else high))  # a probability: at most 1
 
 
 def only_present_probability(ctx, family: str | None, fams: list[str]) -> float:

@@ -89,6 +89,8 @@ def test_fmeda_figures_by_hand(fmeda_report):
     # PFDavg = 2.2e-5 (8760 / 2 + 8) + 2.3e-5 * 8 = 0.096536 + 0.000184
     assert t["PFDavg"][0] == pytest.approx(0.09672, rel=1e-12)
     assert t["SIL"] == "SIL 1"
+    # tolerances alone: 0 of the 4 fault-free variants fail the function (Wilson upper bound z^2 / (4 + z^2))
+    assert t["P_dangerous_no_fault"][:3] == pytest.approx((0.0, 0.0, wilson_interval(0, 4)[1]), rel=1e-12)
     # the upper bound of lambda_DU: Wilson upper of each fraction x the top of the rate band (leakage EF 3)
     du_hi = (wilson_interval(1, 10)[1] * 3e-5 + 1.0 * 2e-5 + 1e-6 + wilson_interval(0, 1)[1] * 2e-5
              + wilson_interval(0, 2)[1] * 5e-6)
@@ -299,7 +301,8 @@ def test_rare_event_rows_hand_computed(tmp_path, monkeypatch):
     assert leak["_cov"] == pytest.approx(1 / 3, rel=1e-12)
     s = math.sqrt(math.log(1 + 1 / 9))
     t = stats.t.ppf(0.975, 1)
-    assert leak["_ci"] == pytest.approx((p * math.exp(-t * s), p * math.exp(t * s)), rel=1e-12)
+    # (the log-normal upper end, 35.8 with Student's t at 1 degree of freedom, is cut at 1: a probability)
+    assert leak["_ci"] == pytest.approx((p * math.exp(-t * s), min(1.0, p * math.exp(t * s))), rel=1e-12)
     assert "rare-event estimate, weighted" in leak["note"] and "CoV 0.333" in leak["note"]
     # P(detect | effect): 0.025 of 0.075 (the alarm at 0.3 s, within the 1 s FTTI) = 1/3 -> D 8 ([0.2, 0.4)); S 6, O 6
     assert (leak["S"], leak["O"], leak["D"]) == (6, 6, 8) and leak["AP"] == rep.ctx.ap.priority(6, 6, 8)
@@ -313,6 +316,7 @@ def test_rare_event_rows_hand_computed(tmp_path, monkeypatch):
     t = rep.fmeda.totals
     assert t["lambda_DD"][0] == pytest.approx(1e-5 * 0.025 / 0.1296, rel=1e-12)
     assert t["lambda_DU"][0] == pytest.approx(1e-5 * 0.05 / 0.1296 + 5e-6 + 1e-6 + 2e-5 + 2e-5, rel=1e-12)
+    assert t["P_dangerous_no_fault"][0] == pytest.approx(0.025 / 0.5184, rel=1e-12)
     from fmea.render import header_lines, to_html
     assert any(x.startswith("RARE-EVENT campaign (subset on criterion tracking): P = 0.1, CoV 0.2") for x in header_lines(rep))
     assert "rare-event estimate" in to_html(rep)
