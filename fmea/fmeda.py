@@ -48,7 +48,7 @@ from .worksheet import fmt_ci, fmt_p, rate_band
 CLASSES = ("DD", "DU", "SD", "SU", "NE")
 # IEC 61508-1:2010 Table 2, low demand mode: PFDavg bands (lower edge inclusive) and their SIL.
 SIL_BANDS_LOW_DEMAND = ((1e-5, 1e-4, "SIL 4"), (1e-4, 1e-3, "SIL 3"), (1e-3, 1e-2, "SIL 2"), (1e-2, 1e-1, "SIL 1"))
-ASSUMED_DU = "assumed DU: not exercised (no criterion violated, or no variant), the whole rate counted dangerous undetected"
+ASSUMED_DU = "not exercised: whole rate counted DU"  # no criterion violated, or no variant (module docstring)
 
 
 @dataclass(frozen=True)
@@ -293,7 +293,7 @@ def figures_frame(f: Fmeda) -> pd.DataFrame:
     rows = [{"figure": label, "value": fmt_p(t[k][0]), "bound": fmt_ci(*t[k][1:])} for k, label in names.items()]
     rows.append({"figure": "SIL band of PFDavg (low demand)", "value": t["SIL"], "bound": t["SIL_over_bound"]})
     p, lo, hi, basis = t["P_dangerous_no_fault"]
-    rows.append({"figure": f"P(dangerous on demand | no fault): tolerances alone, {basis}; not in PFDavg (a systematic "
-                           "property of the design, not a random failure rate)", "value": fmt_p(p), "bound": fmt_ci(lo, hi)})
+    rows.append({"figure": "P(dangerous on demand | no fault): tolerances alone (a property of the design, not in PFDavg)",
+                 "value": f"{fmt_p(p)} ({basis})", "bound": fmt_ci(lo, hi)})
     return pd.DataFrame(rows)
 

@@ -216,6 +216,9 @@ def to_html(r) -> str:
     parts.append("<div class='hdr'>" + "<br>".join(html.escape(x) for x in header_lines(r)) + "</div>")
     s = summary(r)
     parts.append("<h2>Summary</h2><ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in summary_lines(r)) + "</ul>")
+    if r.fmeda is not None:
+        parts.append(f"<p>Safety function '{html.escape(r.fmeda.function.name)}' (FMEDA below):</p>"
+                     + html_table(figures_frame(r.fmeda)))
     if len(s["top"]):
         parts.append("<p>Top risks (by AP, then RPN):</p>" + html_table(s["top"]))
     parts.append("<h2>DFMEA form (AIAG &amp; VDA 2019; IEC 60812:2018 columns in the evidence table)</h2>")
