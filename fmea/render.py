@@ -160,7 +160,7 @@ METHOD = [
 
 FMEDA_METHOD = (
     "Each single-fault evidence variant is classed once: dangerous (violates a criterion of the safety function), safe "
-    "(violates none of those but a safe criterion: a failure to the safe state), or no effect (neither; IEC 61508-2:2010 "
+    "(violates none of those but a safe criterion: a failure to the safe state), or no effect (neither; IEC 61508:2010 "
     "leaves no-effect failures out of the SFF, so they are out of lambda_S). Dangerous is detected when a credited "
     "diagnostic monitor alarms within the criterion's FTTI after the onset, or a diagnostic test's criterion fails. "
     "lambda_xx = lambda x k_xx / n; bounds: Wilson bounds of k_xx / n times [lambda / EF, lambda EF] (a bound, not a joint "
