@@ -43,6 +43,7 @@ import numpy as np
 import pandas as pd
 
 from . import evidence as ev
+from .rare_rows import only_present_mask, only_present_probability, weighted_estimate
 from .worksheet import fmt_ci, fmt_p, rate_band
 
 CLASSES = ("DD", "DU", "SD", "SU", "NE")
@@ -150,7 +151,6 @@ def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: lis
     """The FMEDA from the results frame; ``not_exercised``: the worksheet's NOT EXERCISED families; ``rare``: the
     manifest's ``rare`` entry of a rare-event campaign, whose weighted variants give the fractions
     (``rare_rows.weighted_estimate``: P(class | only f present), with the CoV-based interval instead of Wilson's)."""
-    from .rare_rows import only_present_mask, only_present_probability, weighted_estimate
     fams = ev.families(frame)
     cls = classify(frame, ctx, sf)
     kinds = {"DD": cls["detected"], "DU": cls["dangerous"] & ~cls["detected"], "SD": cls["safe_detected"],
@@ -201,6 +201,9 @@ def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: lis
         if rare is not None and not assumed:
             row["basis"] = "weighted rare-event variants (fractions P(class | only this fault), CoV-based intervals)"
         rows.append(row)
+    if rare is not None:
+        notes.append("fractions from the weighted rare-event variants: P(class | only that fault), intervals from their "
+                     "measured CoV (not Wilson)")
     if unbounded:
         notes.append("weighted estimate 0 (no variant of the class), its bound not estimable and shown as 0: "
                      + ", ".join(unbounded))

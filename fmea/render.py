@@ -69,7 +69,7 @@ def _healthy_failures(r) -> list[str]:
 def summary(r) -> dict:
     """The first screen: AP counts, the top risks, what the bench does not test."""
     # the chain rows only: an "any of" row restates its cause's effect rows and would count them twice
-    rated = [x for x in r.rows if x.get("AP") and x["row_kind"] in ("effect", "interaction")]
+    rated = [x for x in r.rows if x.get("AP") and x["row_kind"] in ("effect", "interaction", "rare-event estimate")]
     counts = {ap: sum(1 for x in rated if x["AP"] == ap) for ap in ("H", "M", "L")}
     top = pd.DataFrame([{"AP": x["AP"], "RPN": x["RPN"], "S": x["S"], "O": x["O"], "D": x["D"], "cause": x["family"],
                          "effect": x["failure_effect"], "component": x["component"]} for x in rated[:5]],

@@ -320,6 +320,8 @@ def test_rare_event_rows_hand_computed(tmp_path, monkeypatch):
     from fmea.render import header_lines, to_html
     assert any(x.startswith("RARE-EVENT campaign (subset on criterion tracking): P = 0.1, CoV 0.2") for x in header_lines(rep))
     assert "rare-event estimate" in to_html(rep)
+    from fmea.render import summary
+    assert sum(summary(rep)["counts"].values()) == 1  # leakage/tracking: the one weighted row with S, O and D
 
 
 def test_fmea_report_on_a_rare_folder_cli(tmp_path, capsys):
