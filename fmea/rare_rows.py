@@ -28,6 +28,8 @@ from scipy import stats
 from sims.rare.result import lognormal_interval
 
 from . import evidence as ev
+from .worksheet import (WORKSHEET_COLUMNS, _base_row, cause_occurrence, detected_variants, failure_mode_text, fmt_ci, fmt_p,
+                        functions_of, monitor_credit, rpn, severity_class, sort_rows)
 
 METHOD_NAMES = {"subset": "subset simulation (Au & Beck 2001)", "is": "importance sampling (cross-entropy, Gaussian mixture)"}
 
@@ -98,15 +100,12 @@ def method_text(rare: dict) -> str:
 
 
 def _rated(ctx, s, o, d) -> dict:
-    from .worksheet import rpn
     ap = ctx.ap.priority(s, o, d) if None not in (s, o, d) else ""
     return {"S": s, "O": o, "D": d, "RPN": rpn(s, o, d), "AP": ap, "AP_check": ctx.ap.check_of(s, o, d) if ap else ""}
 
 
 def build_rare_worksheet(frame: pd.DataFrame, ctx, rare: dict) -> list[dict]:
     """The rows of the targeted criterion from a rare-event campaign's weighted variants (module docstring)."""
-    from .worksheet import (_base_row, cause_occurrence, detected_variants, failure_mode_text, fmt_ci, fmt_p, functions_of,
-                            monitor_credit, severity_class, sort_rows, WORKSHEET_COLUMNS)
     fams = ev.families(frame)
     monitor_credit(frame, ctx, fams)  # counts on the biased sample: see docs/fmea.md (conservative)
     crit = next(c for c in ctx.criteria if c.name == rare["criterion"])
