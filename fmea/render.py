@@ -1,4 +1,5 @@
-"""Write a ``Report``: self-contained report.html (figures as base64 PNG), report.md, worksheet.csv, PNGs."""
+"""Write a ``Report``: self-contained report.html (figures as base64 PNG), report.md, worksheet.csv (and fmeda.csv),
+report.xlsx (``fmea.xlsx``), PNGs."""
 from __future__ import annotations
 
 import base64
@@ -8,9 +9,10 @@ from pathlib import Path
 
 import pandas as pd
 
+from .fmeda import figures_frame, figures_lines, fmeda_frame
 from .worksheet import WORKSHEET_COLUMNS
 
-FORMATS = ("html", "md", "csv")
+FORMATS = ("html", "md", "csv", "xlsx")
 # The form as the reader sees it (AIAG & VDA 2019 DFMEA, steps 2-6); every column is in worksheet.csv.
 SHOWN = ["component", "function", "failure_effect", "failure_mode", "failure_cause", "prevention_controls",
          "detection_controls", "S", "O", "D", "AP", "RPN", "recommended_action", "responsibility", "target_date", "status",
@@ -41,6 +43,12 @@ def header_lines(r) -> list[str]:
         f"item: {c.item}; subsystem: actuator (model {c.model}); function: {c.function}; exposure time {exposure}",
         f"detection controls: {detection_text(c)}",
     ]
+    if r.rare is not None:
+        res = r.rare["result"]
+        lines.append(f"RARE-EVENT campaign ({r.rare['method']} on criterion {r.rare['criterion']}): P = {res['probability']:.3g}, "
+                     f"CoV {res['cov']:.3g}, 95 % [{res['interval'][0]:.3g}, {res['interval'][1]:.3g}], {res['variants']:,} calls, "
+                     f"{res['runs']} runs. The variants are weighted: the rows of that criterion and the FMEDA use the weights; "
+                     "the evidence, baseline, coverage, criticality and sensitivity tables (counts) are not computed")
     return lines
 
 
@@ -61,7 +69,7 @@ def _healthy_failures(r) -> list[str]:
 def summary(r) -> dict:
     """The first screen: AP counts, the top risks, what the bench does not test."""
     # the chain rows only: an "any of" row restates its cause's effect rows and would count them twice
-    rated = [x for x in r.rows if x.get("AP") and x["row_kind"] == "effect"]
+    rated = [x for x in r.rows if x.get("AP") and x["row_kind"] in ("effect", "interaction", "rare-event estimate")]
     counts = {ap: sum(1 for x in rated if x["AP"] == ap) for ap in ("H", "M", "L")}
     top = pd.DataFrame([{"AP": x["AP"], "RPN": x["RPN"], "S": x["S"], "O": x["O"], "D": x["D"], "cause": x["family"],
                          "effect": x["failure_effect"], "component": x["component"]} for x in rated[:5]],
@@ -92,6 +100,8 @@ def summary_lines(r) -> list[str]:
     if s["unchecked"]:
         lines.append("monitors credited without a false-alarm check (no healthy variant in the campaign): "
                      + ", ".join(s["unchecked"]))
+    if r.fmeda is not None:
+        lines += figures_lines(r.fmeda)
     return lines
 
 
@@ -148,6 +158,15 @@ METHOD = [
 ]
 
 
+FMEDA_METHOD = (
+    "Each single-fault evidence variant is classed once: dangerous (violates a criterion of the safety function), safe "
+    "(violates none of those but a safe criterion: a failure to the safe state), or no effect (neither; IEC 61508:2010 "
+    "leaves no-effect failures out of the SFF, so they are out of lambda_S). Dangerous is detected when a credited "
+    "diagnostic monitor alarms within the criterion's FTTI after the onset, or a diagnostic test's criterion fails. "
+    "lambda_xx = lambda x k_xx / n; bounds: Wilson bounds of k_xx / n times [lambda / EF, lambda EF] (a bound, not a joint "
+    "95 % interval). A family with no effect on any criterion counts wholly dangerous undetected.")
+
+
 def _used_ap_cells(r) -> pd.DataFrame:
     seen = {}
     for row in r.rows:
@@ -197,6 +216,9 @@ def to_html(r) -> str:
     parts.append("<div class='hdr'>" + "<br>".join(html.escape(x) for x in header_lines(r)) + "</div>")
     s = summary(r)
     parts.append("<h2>Summary</h2><ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in summary_lines(r)) + "</ul>")
+    if r.fmeda is not None:
+        parts.append(f"<p>Safety function '{html.escape(r.fmeda.function.name)}' (FMEDA below):</p>"
+                     + html_table(figures_frame(r.fmeda)))
     if len(s["top"]):
         parts.append("<p>Top risks (by AP, then RPN):</p>" + html_table(s["top"]))
     parts.append("<h2>DFMEA form (AIAG &amp; VDA 2019; IEC 60812:2018 columns in the evidence table)</h2>")
@@ -205,6 +227,10 @@ def to_html(r) -> str:
     parts.append(html_table(r.worksheet, SHOWN, "ws"))
     parts.append("<h2>Evidence behind each row</h2>" + html_table(r.worksheet, SHOWN_EVIDENCE, "ws"))
     parts.append("<h2>Test coverage (fault family x test)</h2>" + html_table(r.coverage))
+    if r.fmeda is not None:
+        parts.append(f"<h2>FMEDA of the safety function: {html.escape(r.fmeda.function.name)} "
+                     "(IEC 61508-2 Annex C, PFDavg by IEC 61508-6 B.3.2.2)</h2>")
+        parts.append(f"<p>{html.escape(FMEDA_METHOD)}</p>" + html_table(figures_frame(r.fmeda)) + html_table(fmeda_frame(r.fmeda)))
     parts.append("<h2>Method</h2><ul>" + "".join(f"<li>{html.escape(m)}</li>" for m in METHOD) + "</ul>")
     parts.append("<h2>Evidence per fault family and criterion</h2>")
     parts.append(html_table(r.evidence))
@@ -261,6 +287,9 @@ def to_markdown(r) -> str:
     lines += ["## DFMEA form (sorted by AP, then RPN)", "", md_table(r.worksheet, SHOWN), ""]
     lines += ["## Evidence behind each row", "", md_table(r.worksheet, SHOWN_EVIDENCE), ""]
     lines += ["## Test coverage (fault family x test)", "", md_table(r.coverage), ""]
+    if r.fmeda is not None:
+        lines += [f"## FMEDA of the safety function: {r.fmeda.function.name}", "", FMEDA_METHOD, "",
+                  md_table(figures_frame(r.fmeda)), "", md_table(fmeda_frame(r.fmeda)), ""]
     lines += ["## Method", ""] + [f"- {m}" for m in METHOD]
     lines += ["", "## Evidence", "", md_table(r.evidence), "", md_table(r.baseline), "", "## Criticality (exclusive modes)", "",
               md_table(_mode_criticality(r)), "", md_table(_item_criticality(r)), "",
@@ -286,6 +315,13 @@ def write_report(r, out: Path, formats: tuple = FORMATS) -> list[Path]:
     if "csv" in formats:
         atomic_write_bytes(out / "worksheet.csv", r.worksheet[WORKSHEET_COLUMNS].to_csv(index=False).encode())
         written.append(out / "worksheet.csv")
+        if r.fmeda is not None:
+            atomic_write_bytes(out / "fmeda.csv", fmeda_frame(r.fmeda).to_csv(index=False).encode())
+            written.append(out / "fmeda.csv")
+    if "xlsx" in formats:
+        from .xlsx import to_xlsx
+        atomic_write_bytes(out / "report.xlsx", to_xlsx(r))
+        written.append(out / "report.xlsx")
     if "md" in formats:
         atomic_write_bytes(out / "report.md", to_markdown(r).encode())
         written.append(out / "report.md")
