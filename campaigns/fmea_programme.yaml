@@ -79,7 +79,9 @@ criteria:
      effect: "steady position offset (miscalibrated steam flow)", severity: consequence}
   - {name: slow_step, test: step, metric: settling_time_s, op: ">", threshold: 1.5,
      effect: "slow response to a load change (speed deviation)", severity: 5}
-  - {name: slow_trip, test: trip, metric: trip_flow_closure_time_s, op: ">", threshold: 0.3,
+  # ftti_s 25: the trip test's trip comes 25 s into the programme (ramps 20 s + step 4 s + 1 s settle); a
+  # slow closure is a latent failure, detected only if a monitor alarmed before the trip was demanded
+  - {name: slow_trip, test: trip, metric: trip_flow_closure_time_s, op: ">", threshold: 0.3, ftti_s: 25.0,
      effect: "fail-safe closure too slow: a load rejection needs the emergency stop valve", severity: consequence}
   # the plant's tests
   - {name: trip_demanded, test: load_rejection, metric: overspeed_trip, op: ">", threshold: 0.5,
@@ -105,5 +107,10 @@ fmea:
     close the emergency stop valve on an overspeed trip [esv_stroke_failed]
   exposure_time_h: 8760
   exposure: proof_test_interval
+  # The FMEDA (IEC 61508-2 Annex C) of the actuator's fail-safe function: the control valve's trip closure as
+  # a 1oo1 channel; the ESV in series is a second channel that this FMEDA does not combine (docs/fmea.md).
+  # Repair times assumed: a shift to restore after an alarm, a day after a failed proof test.
+  safety_function: {name: trip closure of the control valve (the actuator's fail-safe function), criteria: [slow_trip],
+                    diagnostics: [position_deviation, pressure_band], proof_test_interval_h: 8760, mttr_h: 8, mrt_h: 24}
   team: actuator-fmea example
   revision: "1"

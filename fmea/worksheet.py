@@ -582,7 +582,7 @@ def coverage_matrix(frame: pd.DataFrame, ctx: Context) -> pd.DataFrame:
         for test, profile in ctx.tests:
             names = [c.name for c in ctx.criteria if c.test == test]
             label = f"{test or profile}: P(effect)"
-            test_model, modelled = ctx.test_models.get(test, (ctx.model, fams))
+            test_model, modelled = getattr(ctx, "test_models", {}).get(test, ("", fams))
             if family not in modelled:  # the test benches a model without this fault (the actuator out of its plant)
                 row[label] = f"not modelled ({test_model})"
                 continue

@@ -178,12 +178,12 @@ def test_bad_rare_campaign_is_one_line_exit_2(tmp_path, capsys, sampling, messag
     assert not (tmp_path / "out").exists()
 
 
-def test_fmea_report_refuses_weighted_variants_in_one_line(subset_run, capsys):
-    from fmea.cli import main as fmea_main
-    c = subset_run[0]
-    assert fmea_main(["report", str(c.output), "--out", str(c.output.parent / "report")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "rare-event results (subset)" in err and "sims summary" in err
+def test_fmea_report_reads_weighted_variants(subset_run):
+    from fmea.report import build_report
+    c, manifest, _ = subset_run
+    (row,) = build_report(c.output, make_figures=False).rows
+    assert row["row_key"] == "all/slow_trip" and row["_p_effect"] == manifest["rare"]["result"]["probability"]
+    assert "subset simulation" in row["evidence_basis"]
 
 
 def test_rare_campaign_on_dask_resumes_and_equals_the_run_in_process(subset_run, tmp_path):
