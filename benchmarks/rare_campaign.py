@@ -6,7 +6,7 @@
    with a budget of a tenth of the crude reference, against
 2. the same uncertain inputs as an ordinary crude Monte Carlo campaign (sampling: random) of
    ``--reference`` variants, with its Wilson interval;
-3. ``--deep``: a tolerance-only safety probability near 1e-6 (the valve still above 36 % of stroke
+3. ``--deep``: a tolerance-only safety probability near 1e-6 (the valve still above 33 % of stroke
    0.1 s after the trip), by subset simulation to CoV 0.15, with its wall time, and by importance
    sampling as an independent cross-check.
 Prints each estimate, its 95 % interval, the variants and the wall time; whether the intervals overlap.
@@ -47,7 +47,7 @@ def run(text: str, out: Path, fresh: bool) -> tuple[dict, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--reference", type=int, default=200_000, help="crude MC variants (default 200,000)")
+    parser.add_argument("--reference", type=int, default=300_000, help="crude MC variants (default 300,000: a tenth of it is the subset budget, and 10 subset runs at 1e-3 need about 27,500)")
     parser.add_argument("--out", default="results/bench_rare", help="folder for the three results folders")
     parser.add_argument("--deep", action="store_true", help="also the ~1e-6 tolerance-only case")
     parser.add_argument("--fresh", action="store_true", help="delete earlier results first (else resume / reuse)")
@@ -74,9 +74,11 @@ def main() -> None:
     if args.deep:
         profile = dict(spec["profile"])
         profile["settings"] = {**profile["settings"], "after_s": 0.1}
-        # Judged while every valve is still moving (median 22 % of stroke left 0.1 s after the trip), so the
-        # margin is informative everywhere; a closed valve's end position would be a near-plateau.
-        criterion = {**spec["criteria"][0], "threshold": "36 % stroke"}
+        # Judged while every valve is still moving (median 18 % of stroke left 0.1 s after the trip since issue
+        # 16's friction and flow forces, sd 3.1 %; 22 % and 36 % before), so the margin is informative
+        # everywhere; a closed valve's end position would be a near-plateau. 33 % of stroke is about 1e-6
+        # (a normal fit to 4,000 crude variants says 1.6e-6; the friction's lognormal tail makes it heavier).
+        criterion = {**spec["criteria"][0], "threshold": "33 % stroke"}
         for method in ("subset", "is"):  # importance sampling (5 inputs) as an independent cross-check
             sampling = {"method": method, "criterion": "slow_trip", "target_cov": 0.15, "max_variants": 600_000,
                         **({"samples_per_level": 500} if method == "subset" else {})}
@@ -84,7 +86,7 @@ def main() -> None:
                               name=f"rare_trip_deep_{method}")
             manifest, wall = run(text, out / f"deep_{method}", args.fresh)
             r = manifest["rare"]["result"]
-            print(f"deep {method:<6} above 36 % of stroke 0.1 s after the trip (tolerances only): P = {r['probability']:.3e}, "
+            print(f"deep {method:<6} above 33 % of stroke 0.1 s after the trip (tolerances only): P = {r['probability']:.3e}, "
                   f"CoV {r['cov']:.3f}, 95 % [{r['interval'][0]:.3e}, {r['interval'][1]:.3e}], {r['variants']:,} variants, "
                   f"{wall:.0f} s")
 

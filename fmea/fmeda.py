@@ -30,8 +30,13 @@ fails (no time limit: it does not change SFF or PFDavg). lambda_xx = lambda_f k_
 variants; the bound of each is the Wilson bound of k_xx / n times the rate band [lambda / EF, lambda EF] (a bound,
 not a joint 95 % interval), and DC, SFF and PFDavg bounds take the ends that make each smallest and largest.
 
-A family whose evidence shows no effect on any criterion of the campaign (the worksheet's NOT EXERCISED) cannot
-be split: its whole rate counts as dangerous undetected ("assumed, not exercised"), the conservative side. A family
+A family that the tests judging the function's criteria do not model (the ESV's failure when the function is the
+control valve's trip closure benched on the actuator alone) is not in the function's hardware and is left out,
+named in a note. A family they model but with no evidence variant cannot be split: its whole rate counts as
+dangerous undetected ("assumed, not exercised"), the conservative side. A family they model that never violates a
+criterion of the function is no-effect, with the Wilson bound of 0 of n on its dangerous share: the function's own
+test ran with the fault and the function held (free air on the trip test). A hand-built Context that does not say
+which model a test runs falls back to the worksheet's NOT EXERCISED (no effect on any criterion) as assumed DU. A family
 without a rate (``occurrence_per_hour``) is listed and left out of the sums; the summary says so.
 """
 from __future__ import annotations
@@ -147,6 +152,20 @@ def _ratio_bounds(num: tuple, den_other: tuple) -> tuple:
     return f(x, y), f(x_lo, y_hi), f(x_hi, y_lo)
 
 
+def function_models(ctx, sf: SafetyFunction) -> dict:
+    """Test -> (its model, the fault families it has) for the tests that judge the function's criteria ({}: a
+    Context that does not say, e.g. a hand-built one)."""
+    models = getattr(ctx, "test_models", None) or {}
+    return {c.test: models[c.test] for c in ctx.criteria if c.name in sf.criteria and c.test in models}
+
+
+def in_the_function(ctx, sf: SafetyFunction, family: str) -> bool:
+    """Whether the fault is in the hardware of the function: some test judging its criteria runs a model that has
+    it (the ESV's failure is not in the control valve's trip closure benched on the actuator alone)."""
+    tests = function_models(ctx, sf)
+    return not tests or any(family in fams for _model, fams in tests.values())
+
+
 def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: list[str], rare: dict | None = None) -> Fmeda:
     """The FMEDA from the results frame; ``not_exercised``: the worksheet's NOT EXERCISED families; ``rare``: the
     manifest's ``rare`` entry of a rare-event campaign, whose weighted variants give the fractions
@@ -156,7 +175,7 @@ def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: lis
     kinds = {"DD": cls["detected"], "DU": cls["dangerous"] & ~cls["detected"], "SD": cls["safe_detected"],
              "SU": cls["safe"] & ~cls["safe_detected"]}
     kinds["NE"] = ~(kinds["DD"] | kinds["DU"] | kinds["SD"] | kinds["SU"])
-    rows, notes, unbounded, assumed_families = [], [], [], []
+    rows, notes, unbounded, assumed_families, outside = [], [], [], [], []
     sums = {k: [0.0, 0.0, 0.0] for k in CLASSES}  # point, low, high
     for family in fams:
         fault = ctx.faults.get(family)
@@ -168,7 +187,15 @@ def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: lis
         counts = {k: int((v & mask).sum()) for k, v in kinds.items()}
         row = {"family": family, "lambda_per_h": lam, "EF": fault.occurrence_error_factor if fault else None,
                "variants": n, **{f"k_{k}": counts[k] for k in CLASSES}, "basis": basis, "note": ""}
-        assumed = family in not_exercised or n == 0
+        if not in_the_function(ctx, sf, family):
+            row["note"] = "not in the function's model: left out"
+            outside.append(family)
+            rows.append(row)
+            continue
+        # The function's own tests ran this fault: no dangerous variant is no-effect, bounded by the Wilson bound
+        # of 0 of n. Only a Context that does not say which model a test runs falls back to the worksheet's
+        # NOT EXERCISED (no effect on any criterion), counted dangerous undetected.
+        assumed = n == 0 or (not function_models(ctx, sf) and family in not_exercised)
         if assumed:
             assumed_families.append(family)
             counts = {k: 0 for k in CLASSES}
@@ -207,6 +234,9 @@ def build_fmeda(frame: pd.DataFrame, ctx, sf: SafetyFunction, not_exercised: lis
     if unbounded:
         notes.append("weighted estimate 0 (no variant of the class), its bound not estimable and shown as 0: "
                      + ", ".join(unbounded))
+    if outside:
+        tests = ", ".join(f"{t or 'the test'} runs {m}" for t, (m, _f) in function_models(ctx, sf).items())
+        notes.append(f"not in the function's model ({tests}), left out: {', '.join(outside)}")
     if assumed_families:
         notes.append(f"not exercised (no effect, or no single-fault variant), counted dangerous undetected (conservative): "
                      f"{', '.join(assumed_families)}")
@@ -247,6 +277,7 @@ def fmeda_frame(f: Fmeda) -> pd.DataFrame:
                "DD/DU/SD/SU/NE (variants)": "/".join(str(r[f"k_{k}"]) for k in CLASSES)}
         for k in CLASSES:
             b = r.get(f"lambda_{k}_bound")
+            b = b if isinstance(b, tuple) else None  # a family left out (or without a rate) has none: NaN in the frame
             row[f"lambda_{k}"] = fmt_p(r.get(f"lambda_{k}", math.nan)) if b else ""
             row[f"lambda_{k} bound"] = fmt_ci(*b) if b else ""
         row["DC"] = fmt_p(r.get("DC", math.nan))

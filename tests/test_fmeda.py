@@ -74,25 +74,28 @@ def test_fmeda_figures_by_hand(fmeda_report):
     t = f.totals
     rows = f.table.set_index("family")
     assert [rows.loc["leakage", f"k_{k}"] for k in fmeda.CLASSES] == [3, 1, 1, 1, 4]
-    assert rows.loc["spring_loss", "note"] == fmeda.ASSUMED_DU
+    # spring loss ran in the function's own test (the campaign's one profile) and never violated its criterion:
+    # no-effect, 5 of 5, with the Wilson bound of 0 of 5 on its dangerous share (not assumed DU)
+    assert [rows.loc["spring_loss", f"k_{k}"] for k in fmeda.CLASSES] == [0, 0, 0, 0, 5]
+    assert rows.loc["spring_loss", "note"] != fmeda.ASSUMED_DU
     # lambda_xx = lambda_f k_xx / n, summed over the families (rates: leakage 1e-5, decalibration 2e-5,
     # spring loss 1e-6, spool sticking 5e-6, contamination 2e-5)
     dd = 1e-5 * 3 / 10 + 2e-5 * 1  # leakage, contamination
-    du = 1e-5 * 1 / 10 + 2e-5 * 1 + 1e-6  # leakage, decalibration, spring loss (assumed)
-    sd, su, ne = 1e-5 / 10, 1e-5 / 10 + 5e-6, 1e-5 * 4 / 10
+    du = 1e-5 * 1 / 10 + 2e-5 * 1  # leakage, decalibration
+    sd, su, ne = 1e-5 / 10, 1e-5 / 10 + 5e-6, 1e-5 * 4 / 10 + 1e-6
     for key, value in (("DD", dd), ("DU", du), ("SD", sd), ("SU", su), ("NE", ne)):
         assert t[f"lambda_{key}"][0] == pytest.approx(value, rel=1e-12), key
-    assert (dd, du) == pytest.approx((2.3e-5, 2.2e-5), rel=1e-12)
-    # DC = 2.3e-5 / 4.5e-5; SFF = (7e-6 + 2.3e-5) / (7e-6 + 4.5e-5): no-effect failures are not in it
-    assert t["DC"][0] == pytest.approx(23 / 45, rel=1e-12)
-    assert t["SFF"][0] == pytest.approx(30 / 52, rel=1e-12)
-    # PFDavg = 2.2e-5 (8760 / 2 + 8) + 2.3e-5 * 8 = 0.096536 + 0.000184
-    assert t["PFDavg"][0] == pytest.approx(0.09672, rel=1e-12)
+    assert (dd, du) == pytest.approx((2.3e-5, 2.1e-5), rel=1e-12)
+    # DC = 2.3e-5 / 4.4e-5; SFF = (7e-6 + 2.3e-5) / (7e-6 + 4.4e-5): no-effect failures are not in it
+    assert t["DC"][0] == pytest.approx(23 / 44, rel=1e-12)
+    assert t["SFF"][0] == pytest.approx(30 / 51, rel=1e-12)
+    # PFDavg = 2.1e-5 (8760 / 2 + 8) + 2.3e-5 * 8 = 0.092148 + 0.000184
+    assert t["PFDavg"][0] == pytest.approx(0.092332, rel=1e-12)
     assert t["SIL"] == "SIL 1"
     # tolerances alone: 0 of the 4 fault-free variants fail the function (Wilson upper bound z^2 / (4 + z^2))
     assert t["P_dangerous_no_fault"][:3] == pytest.approx((0.0, 0.0, wilson_interval(0, 4)[1]), rel=1e-12)
     # the upper bound of lambda_DU: Wilson upper of each fraction x the top of the rate band (leakage EF 3)
-    du_hi = (wilson_interval(1, 10)[1] * 3e-5 + 1.0 * 2e-5 + 1e-6 + wilson_interval(0, 1)[1] * 2e-5
+    du_hi = (wilson_interval(1, 10)[1] * 3e-5 + 1.0 * 2e-5 + wilson_interval(0, 5)[1] * 1e-6 + wilson_interval(0, 1)[1] * 2e-5
              + wilson_interval(0, 2)[1] * 5e-6)
     assert t["lambda_DU"][2] == pytest.approx(du_hi, rel=1e-12)
     dd_lo = wilson_interval(3, 10)[0] * 1e-5 / 3 + wilson_interval(1, 1)[0] * 2e-5
@@ -104,8 +107,8 @@ def test_fmeda_figures_by_hand(fmeda_report):
 def test_fmeda_on_the_first_screen_and_in_the_exports(fmeda_report, tmp_path):
     from fmea.render import summary_lines, to_html, write_report
     line = next(x for x in summary_lines(fmeda_report) if x.startswith("FMEDA of 'trip protection'"))
-    assert "DC 0.511" in line and "SFF 0.577" in line and "PFDavg 0.0967" in line and "SIL 1 band" in line
-    assert any("counted dangerous undetected (conservative): spring_loss" in x for x in summary_lines(fmeda_report))
+    assert "DC 0.523" in line and "SFF 0.588" in line and "PFDavg 0.0923" in line and "SIL 1 band" in line  # 23/44, 30/51
+    assert not any("counted dangerous undetected (conservative)" in x for x in summary_lines(fmeda_report))
     assert "FMEDA of the safety function: trip protection" in to_html(fmeda_report)
     write_report(fmeda_report, tmp_path / "out", ("csv", "md"))
     csv = pd.read_csv(tmp_path / "out" / "fmeda.csv").set_index("family")
@@ -250,7 +253,7 @@ def test_xlsx_matches_the_worksheet(fmeda_report, tmp_path):
     f = wb["FMEDA"]
     values = [[c.value for c in row] for row in f.iter_rows()]
     dc = next(row for row in values if row[0] == "DC = lambda_DD / lambda_D")
-    assert dc[1] == f"{23 / 45:.3g}"
+    assert dc[1] == f"{23 / 44:.3g}"
 
 
 # --- rare-event rows -------------------------------------------------------------------------------------------
@@ -335,3 +338,15 @@ def test_fmea_report_on_a_rare_folder_cli(tmp_path, capsys):
     capsys.readouterr()
     assert fmea_main(["report", str(folder), "--out", str(tmp_path / "out2")]) == 2
     assert "rare-event run not finished" in capsys.readouterr().err
+
+
+def test_a_fault_outside_the_functions_model_is_left_out_and_one_without_evidence_is_assumed_du():
+    # the function is judged on the actuator alone (test trip runs st_lp): the ESV's failure is not in its hardware
+    sf = fmeda.SafetyFunction("trip closure", ("slow_trip",), (), (), 8760.0, 8.0, 8.0)
+    ctx = SimpleNamespace(criteria=[SimpleNamespace(name="slow_trip", test="trip")],
+                          test_models={"trip": ("st_lp", ("spring_loss", "leakage")),
+                                       "rejection": ("st_turbine", ("spring_loss", "leakage", "esv_failure"))})
+    assert not fmeda.in_the_function(ctx, sf, "esv_failure")
+    assert fmeda.in_the_function(ctx, sf, "spring_loss")
+    # a Context that does not say which model a test runs keeps every family in the function
+    assert fmeda.in_the_function(SimpleNamespace(criteria=ctx.criteria), sf, "esv_failure")
