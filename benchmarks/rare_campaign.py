@@ -47,7 +47,7 @@ def run(text: str, out: Path, fresh: bool) -> tuple[dict, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--reference", type=int, default=300_000, help="crude MC variants (default 300,000: a tenth of it is the subset budget, and 10 subset runs at 1e-3 need about 27,500)")
+    parser.add_argument("--reference", type=int, default=700_000, help="crude MC variants (default 700,000: a tenth of it is the subset budget; at P about 5e-4 the subset runs to CoV 0.25 need about 66,000)")
     parser.add_argument("--out", default="results/bench_rare", help="folder for the three results folders")
     parser.add_argument("--deep", action="store_true", help="also the ~1e-6 tolerance-only case")
     parser.add_argument("--fresh", action="store_true", help="delete earlier results first (else resume / reuse)")

@@ -18,7 +18,8 @@ SHOWN = ["component", "function", "failure_effect", "failure_mode", "failure_cau
          "detection_controls", "S", "O", "D", "AP", "RPN", "recommended_action", "responsibility", "target_date", "status",
          "revised_S", "revised_O", "revised_D", "revised_AP", "note"]
 # The evidence behind each rating (a second table under the form).
-SHOWN_EVIDENCE = ["row_key", "cause_detail", "evidence_basis", "variants", "effect_variants", "p_effect", "p_effect_ci95", "lambda_per_h",
+SHOWN_EVIDENCE = ["row_key", "cause_detail", "evidence_basis", "variants", "effect_variants", "p_effect", "p_effect_ci95",
+                  "severities_that_matter", "lambda_per_h",
                   "lambda_error_factor", "lambda_source", "p_cause", "O_range", "detected_variants", "p_detect",
                   "p_detect_ci95", "D_ci95", "detection_rule", "S_note"]
 HEADINGS = {"failure_effect": "failure effect (FE)", "failure_mode": "failure mode (FM)", "failure_cause": "failure cause (FC)",
@@ -28,7 +29,8 @@ HEADINGS = {"failure_effect": "failure effect (FE)", "failure_mode": "failure mo
             "effect_variants": "with effect", "p_effect": "P(effect|fault)", "p_effect_ci95": "95 % CI",
             "lambda_per_h": "lambda /h", "lambda_error_factor": "EF", "lambda_source": "lambda source",
             "p_cause": "P(cause in exposure)", "O_range": "O over lambda band", "p_detect": "P(detect|effect)",
-            "p_detect_ci95": "95 % CI ", "D_ci95": "D at CI", "detection_rule": "detection rule", "S_note": "S source"}
+            "p_detect_ci95": "95 % CI ", "D_ci95": "D at CI", "detection_rule": "detection rule", "S_note": "S source",
+            "severities_that_matter": "fault severities with the effect"}
 
 
 def header_lines(r) -> list[str]:

@@ -64,7 +64,8 @@ FORM_COLUMNS = [
 EVIDENCE_COLUMNS = [
     "family", "criterion", "row_kind", "cause_detail", "evidence_basis", "variants", "effect_variants", "p_effect", "p_effect_ci95",
     "lambda_per_h", "lambda_error_factor", "lambda_source", "exposure_h", "p_cause", "O_range",
-    "detected_variants", "p_detect", "p_detect_ci95", "D_ci95", "detection_rule", "severity_class", "S_note", "AP_check", "note",
+    "detected_variants", "p_detect", "p_detect_ci95", "D_ci95", "detection_rule", "severity_class", "S_note", "AP_check",
+    "severities_that_matter", "note",
 ]
 WORKSHEET_COLUMNS = FORM_COLUMNS + EVIDENCE_COLUMNS
 
@@ -380,6 +381,25 @@ def detected_variants(frame: pd.DataFrame, ctx: Context, names: list[str], onset
     return det, "; ".join(rules)
 
 
+def severities_that_matter(frame: pd.DataFrame, family: str, mask: np.ndarray, effect: np.ndarray) -> str:
+    """Which fault severities cause the effect, from the evidence variants (the fragility curve's edges, exactly):
+    the lowest severity with the effect and the highest without it. P(effect | fault) averages over the campaign's
+    severity distribution; this says where in it the effect lives."""
+    column = f"fault_{family}_severity"
+    if column not in frame.columns or not mask.any():
+        return ""
+    sev = frame[column].to_numpy(dtype=float)
+    hit, miss = sev[mask & effect], sev[mask & ~effect]
+    if not len(hit):
+        return ""
+    if not len(miss):
+        return f"every severity tried ({sev[mask].min():.2f}-{sev[mask].max():.2f})"
+    lowest, highest = hit.min(), miss.max()
+    if highest < lowest:
+        return f"from severity {lowest:.2f} on (none of {int(mask.sum())} below it, every one above {highest:.2f})"
+    return f"effect seen from severity {lowest:.2f}; variants without it up to {highest:.2f} (fragility figure)"
+
+
 def rate_effect(frame: pd.DataFrame, ctx: Context, family: str, mask: np.ndarray, names: list[str], alarm_s: np.ndarray,
                 onset_s: np.ndarray, occurrence: dict | None = None) -> dict:
     """Ratings and evidence of ``family`` causing any of the criteria ``names`` (one name: one effect).
@@ -424,6 +444,7 @@ def rate_effect(frame: pd.DataFrame, ctx: Context, family: str, mask: np.ndarray
         "D_ci95": _rating_range(ctx.detection.rate(d_lo), ctx.detection.rate(d_hi)), "detection_rule": rule,
         "severity_class": severity_class(s), "note": "; ".join(notes),
         "S_note": "; ".join(f"{x}: {getattr(crit[x], 'severity_source', 'typed in')}" for x in names),
+        "severities_that_matter": severities_that_matter(frame, family, mask, eff),
         # numeric copies for figures and tests
         "_p_effect": p_eff.p, "_ci": (lo, hi), "_p_detect": p_det.p, "_ci_detect": (d_lo, d_hi), "_p_cause": occ["p_cause"],
     }

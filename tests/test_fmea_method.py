@@ -438,3 +438,15 @@ def test_consequence_severity_in_a_campaign_and_the_report_says_which_kind(tmp_p
     from sims.parameters import InputError
     with pytest.raises(InputError, match=r"criteria\[2\]\.severity: must be an integer 1-10 or 'consequence'"):
         load_campaign(bad)
+
+
+def test_each_row_says_which_severities_cause_its_effect(tmp_path):
+    # leakage alone at severities 0.1 .. 1.0: tracking fails from 0.6 on (a clean edge); offset at 0.3 and 0.9
+    # only (overlapping: variants without it up to 1.0); healthy variants keep the monitors credited
+    sevs = [round(0.1 * i, 1) for i in range(1, 11)]
+    rows = [variant({"leakage": s}, tracking=s >= 0.6, offset=s in (0.3, 0.9)) for s in sevs] + [variant({}) for _ in range(4)]
+    rep = report_of(tmp_path, rows)
+    by = {r["row_key"]: r for r in rep.rows}
+    assert by["leakage/tracking"]["severities_that_matter"] == "from severity 0.60 on (none of 10 below it, every one above 0.50)"
+    assert by["leakage/offset"]["severities_that_matter"] == ("effect seen from severity 0.30; variants without it "
+                                                               "up to 1.00 (fragility figure)")
