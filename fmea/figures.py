@@ -94,3 +94,41 @@ def tornado(corr: pd.DataFrame, top: int = 8) -> bytes:
         ax.axis("off")
     fig.tight_layout()
     return _png(fig)
+
+
+AP_COLOURS = {"H": "#d9534f", "M": "#f0ad4e", "L": "#5cb85c"}
+
+
+def pareto_data(rows: list[dict], top: int = 25) -> tuple[list, list, np.ndarray, np.ndarray]:
+    """The Pareto chart's bars: row keys, APs and RPNs of the first ``top`` rated rows in the worksheet's order,
+    and the cumulative share (%) of the RPN summed over all rated rows."""
+    rated = [r for r in rows if r.get("AP") in AP_COLOURS and r.get("RPN")]
+    total = sum(float(r["RPN"]) for r in rated)
+    shown = rated[:top]
+    rpn = np.array([float(r["RPN"]) for r in shown])
+    return ([r["row_key"] for r in shown], [r["AP"] for r in shown], rpn,
+            100.0 * np.cumsum(rpn) / total if total else rpn)
+
+
+def pareto(rows: list[dict], top: int = 25) -> bytes:
+    """Pareto chart of the rated rows in the worksheet's order (AP, then RPN): one bar per cause x effect row,
+    its height the RPN and its colour the AP, with the cumulative share of the total RPN on the right axis.
+    The order is the AP's, not the RPN's: the AIAG & VDA handbook ranks by AP, and the RPN orders rows within
+    an AP class (a high-S row of AP H may have a smaller RPN than an M row)."""
+    labels, aps, rpn, cumulative = pareto_data(rows, top)
+    fig, ax = plt.subplots(figsize=(9.0, 3.8))
+    if not labels:
+        ax.text(0.5, 0.5, "no rated row", ha="center", va="center", transform=ax.transAxes)
+        ax.set_axis_off()
+        return _png(fig)
+    x = np.arange(len(labels))
+    ax.bar(x, rpn, color=[AP_COLOURS[a] for a in aps], edgecolor="#555", linewidth=0.5)
+    ax.set_xticks(x, labels, rotation=70, ha="right", fontsize=7)
+    ax.set_ylabel("RPN (S x O x D)")
+    ax.set_title(f"Pareto of the {len(labels)} highest rows: by AP (colour: H red, M amber, L green), then RPN", fontsize=10)
+    share = ax.twinx()
+    share.plot(x, cumulative, "k.-", ms=4, lw=1)
+    share.set_ylim(0, 105)
+    share.set_ylabel("cumulative share of all RPN (%)")
+    ax.grid(axis="y", alpha=0.3)
+    return _png(fig)

@@ -223,6 +223,8 @@ def to_html(r) -> str:
                      + html_table(figures_frame(r.fmeda)))
     if len(s["top"]):
         parts.append("<p>Top risks (by AP, then RPN):</p>" + html_table(s["top"]))
+    if "pareto.png" in r.figures:
+        parts.append(_img("pareto.png", r.figures["pareto.png"]))
     parts.append("<h2>DFMEA form (AIAG &amp; VDA 2019; IEC 60812:2018 columns in the evidence table)</h2>")
     parts.append(f"<p>item: {html.escape(r.ctx.item)}; subsystem: actuator (model {html.escape(r.ctx.model)}). "
                  "Sorted by AP, then RPN.</p>")

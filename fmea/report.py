@@ -196,6 +196,7 @@ def build_report(folder: str | Path, make_figures: bool = True, actions: str | P
         if make_figures:
             report.figures[f"fragility_{family}.png"] = figures.fragility_figure(family, curves, basis)
     if make_figures:
+        report.figures["pareto.png"] = figures.pareto(report.rows)
         report.figures["criticality_matrix.png"] = figures.criticality_matrix(report.criticality.to_dict("records"))
         if len(corr):
             report.figures["tornado.png"] = figures.tornado(corr)

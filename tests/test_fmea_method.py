@@ -450,3 +450,15 @@ def test_each_row_says_which_severities_cause_its_effect(tmp_path):
     assert by["leakage/tracking"]["severities_that_matter"] == "from severity 0.60 on (none of 10 below it, every one above 0.50)"
     assert by["leakage/offset"]["severities_that_matter"] == ("effect seen from severity 0.30; variants without it "
                                                                "up to 1.00 (fragility figure)")
+
+
+def test_pareto_follows_the_worksheet_order_and_sums_the_rpn():
+    from fmea.figures import pareto, pareto_data
+    rows = [{"row_key": "a/x", "AP": "H", "RPN": 90}, {"row_key": "b/x", "AP": "H", "RPN": 120},
+            {"row_key": "c/none", "AP": "", "RPN": None}, {"row_key": "d/y", "AP": "M", "RPN": 300},
+            {"row_key": "e/y", "AP": "L", "RPN": 90}]
+    labels, aps, rpn, cumulative = pareto_data(rows, top=3)
+    # the worksheet's order (AP first), not re-sorted by RPN; the unrated row is left out; shares of 600
+    assert labels == ["a/x", "b/x", "d/y"] and aps == ["H", "H", "M"]
+    assert rpn.tolist() == [90, 120, 300] and cumulative.tolist() == pytest.approx([15.0, 35.0, 85.0])
+    assert pareto(rows)[:8] == b"\x89PNG\r\n\x1a\n"
