@@ -18,6 +18,7 @@ from sims.campaign.schema import parse_campaign
 from sims.parameters import InputError
 from sims.stats import wilson_interval
 from test_fmea import INF, variant, write_results
+from test_fmea_method import campaign_with
 
 ROOT = Path(__file__).resolve().parents[1]
 SAFETY = """  safety_function:
@@ -29,14 +30,6 @@ SAFETY = """  safety_function:
     mttr_h: 8
     mrt_h: 8
 """
-
-
-def campaign_with(monkeypatch, *edits: tuple[str, str]) -> None:
-    text = tf.CAMPAIGN
-    for old, new in edits:
-        assert old in text, old
-        text = text.replace(old, new)
-    monkeypatch.setattr(tf, "CAMPAIGN", text)
 
 
 def fmeda_rows() -> list[dict]:

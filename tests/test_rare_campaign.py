@@ -110,15 +110,20 @@ def test_importance_sampling_campaign_agrees_with_crude_monte_carlo(tmp_path, cr
     assert result["cov"] <= 0.1 * 1.3 and result["variants"] < 6000
 
 
-def test_resume_replays_the_batches_on_disk(subset_run, tmp_path, monkeypatch):
-    c, manifest, frame = subset_run
-    copy = tmp_path / "copy"
+def killed_after_batch_30(c, copy):
+    """A copy of the finished run's folder as if killed after batch 30: the manifest lists batches 0..30 only,
+    no result yet. Returns the folder and that manifest."""
     shutil.copytree(c.output, copy)
-    # As if killed after batch 30: the manifest lists batches 0..30 only, no result yet.
     partial = json.loads((copy / "_manifest.json").read_text())
     partial["chunks"] = {k: v for k, v in partial["chunks"].items() if int(k) <= 30}
     partial["complete"], partial["rare"]["result"] = False, None
     (copy / "_manifest.json").write_text(json.dumps(partial))
+    return copy, partial
+
+
+def test_resume_replays_the_batches_on_disk(subset_run, tmp_path, monkeypatch):
+    c, manifest, frame = subset_run
+    copy, partial = killed_after_batch_30(c, tmp_path / "copy")
     simulated = []
     real = campaign_rare.evaluate_variants
     monkeypatch.setattr(campaign_rare, "evaluate_variants", lambda c, p, cols: simulated.append(p.shape[1]) or real(c, p, cols))
@@ -192,12 +197,7 @@ def test_rare_campaign_on_dask_resumes_and_equals_the_run_in_process(subset_run,
     from sims.campaign.chunks import chunk_file
     from sims.campaign.distributed import run_campaign_dask
     c, manifest, frame = subset_run
-    copy = tmp_path / "dask"
-    shutil.copytree(c.output, copy)
-    partial = json.loads((copy / "_manifest.json").read_text())
-    partial["chunks"] = {k: v for k, v in partial["chunks"].items() if int(k) <= 30}
-    partial["complete"], partial["rare"]["result"] = False, None
-    (copy / "_manifest.json").write_text(json.dumps(partial))
+    copy, _partial = killed_after_batch_30(c, tmp_path / "dask")
     for k in range(31, len(manifest["chunks"])):  # as if never written
         (copy / chunk_file(k)).unlink(missing_ok=True)
     resumed = run_campaign_dask(load_campaign(c.file, output=copy), workers=2, log=lambda msg: None)
