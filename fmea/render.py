@@ -42,7 +42,7 @@ def header_lines(r) -> list[str]:
         f"campaign: {r.campaign_name} (hash {r.campaign_hash}{', verified against the stored campaign' if r.hash_verified else ', DOES NOT match the stored campaign text'})",
         f"results: {r.folder}; {done}{'' if r.complete else ' - INCOMPLETE'}; {r.n_ok:,} ok, {r.n_numerics_failed:,} numerically failed (excluded)",
         f"code version: results {r.results_code_version}, report {r.report_code_version}; generated {r.generated}",
-        f"item: {c.item}; subsystem: actuator (model {c.model}); function: {c.function}; exposure time {exposure}",
+        f"item: {c.item}; model: {c.model}; function: {c.function}; exposure time {exposure}",
         f"detection controls: {detection_text(c)}",
     ]
     if r.rare is not None:
@@ -226,7 +226,7 @@ def to_html(r) -> str:
     if "pareto.png" in r.figures:
         parts.append(_img("pareto.png", r.figures["pareto.png"]))
     parts.append("<h2>DFMEA form (AIAG &amp; VDA 2019; IEC 60812:2018 columns in the evidence table)</h2>")
-    parts.append(f"<p>item: {html.escape(r.ctx.item)}; subsystem: actuator (model {html.escape(r.ctx.model)}). "
+    parts.append(f"<p>item: {html.escape(r.ctx.item)}; model {html.escape(r.ctx.model)} (each row's subsystem in worksheet.csv). "
                  "Sorted by AP, then RPN.</p>")
     parts.append(html_table(r.worksheet, SHOWN, "ws"))
     parts.append("<h2>Evidence behind each row</h2>" + html_table(r.worksheet, SHOWN_EVIDENCE, "ws"))

@@ -450,6 +450,19 @@ def rate_effect(frame: pd.DataFrame, ctx: Context, family: str, mask: np.ndarray
     }
 
 
+def subsystem_of(ctx: Context, family: str) -> str:
+    """The structure level of a cause: the actuator, or, in a plant model that embeds the actuator (st_turbine),
+    the actuator when the embedded model has the fault and the plant when only the plant does (the ESV)."""
+    try:
+        embedded = [get_model(m) for m in get_model(ctx.model).embeds]
+    except InputError:  # a hand-built context naming no registered model
+        embedded = []
+    if not embedded:
+        return f"actuator (model {ctx.model})"
+    inside = next((m.name for m in embedded if family in m.fault_families), None)
+    return f"actuator (model {inside} in {ctx.model})" if inside else f"plant (model {ctx.model})"
+
+
 def _base_row(ctx: Context, family: str) -> dict:
     fault = ctx.faults.get(family)
     cause = f"{family}: " + (FAMILIES[family].mechanism if family in FAMILIES else family.replace("_", " "))
@@ -460,7 +473,7 @@ def _base_row(ctx: Context, family: str) -> dict:
                     else f"{sev.kind} {', '.join(f'{k} {v:g}' for k, v in sev.params.items())}")
         detail += f" (injected: severity {sev_text}, onset {fault.onset.description})"
     row = dict.fromkeys(WORKSHEET_COLUMNS, "")
-    row.update(item=ctx.item, subsystem=f"actuator (model {ctx.model})", component=COMPONENTS.get(family, "not mapped"),
+    row.update(item=ctx.item, subsystem=subsystem_of(ctx, family), component=COMPONENTS.get(family, "not mapped"),
                function=functions_of(ctx, []), failure_cause=cause, cause_detail=detail.strip(), family=family, criterion="", row_kind="",
                prevention_controls="none stated (O credits no prevention)",
                detection_controls=detection_controls_text(ctx, brief=True))

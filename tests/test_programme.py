@@ -388,10 +388,15 @@ def test_coverage_matrix_says_a_fault_is_not_modelled_in_a_test_of_the_actuator_
     path = tmp_path / "plant.yaml"
     path.write_text(PLANT_PROGRAMME)
     run(path, tmp_path / "out")
-    table = build_report(tmp_path / "out", make_figures=False).coverage.set_index("family")
+    report = build_report(tmp_path / "out", make_figures=False)
+    table = report.coverage.set_index("family")
     assert table.loc["esv_failure", "trip: P(effect)"] == "not modelled (st_lp)"
     assert table.loc["spring_loss", "trip: P(effect)"] != "not modelled (st_lp)"
     assert table.loc["esv_failure", "rejection: P(effect)"] != "not modelled (st_lp)"
+    # the structure: the spring is the actuator's (st_lp in the plant), the ESV the plant's
+    subsystem = {r["family"]: r["subsystem"] for r in report.rows}
+    assert subsystem["spring_loss"] == "actuator (model st_lp in st_turbine)"
+    assert subsystem["esv_failure"] == "plant (model st_turbine)"
 
 
 @pytest.mark.parametrize("model, says", [
