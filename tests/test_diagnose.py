@@ -47,12 +47,10 @@ def cases(tmp_path_factory):
     return rows
 
 
-# Since issue 16's friction that sticks: measured 27 of 33 right (82 %, the target 90 %): the three
-# `decalibration` and the three `stiction` cases answer `unexplained` (gain 0), every other effect is found
-# with a gain of 92-99.8 %. A hold now ends anywhere in the spool's friction band and a stiction effect
-# stick-slips, which the trajectory fit of these two candidates does not follow. Left to issue 20.
-@pytest.mark.xfail(strict=False, reason="issue 16 stick state: decalibration and stiction cases answer unexplained "
-                   "(27/33 right, target 90 %); issue 20")
+# Measured (issue 20): 30 of 33 right (the target 90 %), gains 91-99.9 %; the three `stiction` cases answer
+# `unexplained`: since issue 16's stick state the fit cost is a needle around the true break-away (J 60 at
+# +-2 %, 1 at the truth), which no screen of affordable size finds. The decalibration cases were lost to
+# a false minimum the full fit started in (the Gauss-Newton step's linear prediction); see bic_scan.
 def test_hidden_effects_verdict_and_gain(cases):
     right = [r["cause"] == t["effect"] for t, r in cases]
     lines = [f"{t['effect']:22s} -> {r['cause']:22s} gain {r['gain_pct']:6.1f} %" for t, r in cases]

@@ -26,8 +26,14 @@ from .stats import channel_stats
 SCORE_MARGIN = 50.0      # BIC units (ln-likelihood x 2): "very strong" evidence is > 10
 EXCESS_REMOVED = 0.5
 CLOSE_TO_WHITE = 1.0
-SCAN_STEPS = (1.0, 3.0, 10.0, 30.0)
-FULL_FITS = 4            # candidates fully fitted after the scan (the rest keep their scan score)
+SCREEN_POINTS_PER_DECADE = 4  # magnitude grid of the screen: about x1.8 between points where a range spans decades
+SCREEN_LINEAR_POINTS = 4      # a range within 10 scale steps of the start: this many evenly spaced points a side
+GN_STEP_LENGTHS = (1.0, 0.3, 0.1)  # fractions of each Gauss-Newton step that are simulated (a line search)
+FULL_FITS = 4            # candidates fully fitted after the screen (the rest keep their screen score)
+REFINED_FITS = 2         # the best fitted candidates whose effect parameters get a fine search after the fit
+REFIT_ABOVE_J = 2.0     # a fit ending above twice the noise level is tried again from another start
+REFINE_SPANS = (0.1, 0.012)   # the fine search: relative half-widths of its two grids around the fitted value
+REFINE_POINTS = 17            # points per grid
 
 
 def _known_parameters(spec, tests) -> dict:
@@ -52,6 +58,56 @@ def _effect_knobs(setup, effect, baseline_knobs) -> list[Knob]:
     extra = [Knob(n, s["start"], s["scale"], (s["lo"] - s["start"]) / s["scale"], (s["hi"] - s["start"]) / s["scale"], False)
              for n, s in spec.items()]
     return keep + extra
+
+
+def magnitude_grid(knob: Knob) -> np.ndarray:
+    """Screen points of one effect knob (x, scale units from its "off" start) over its whole range [lo, hi].
+
+    Each side of the start that the range allows gets points from 1 scale step to the bound: log-spaced
+    (``SCREEN_POINTS_PER_DECADE``) where that side spans decades, else ``SCREEN_LINEAR_POINTS`` evenly
+    spaced. Before issue 20 the screen looked 1-30 scale steps from "off", and a leakage a few times the
+    top of the generator's range went unexplained.
+    """
+    points = []
+    for side in (knob.hi, knob.lo):
+        span = abs(side)
+        if span < 1.0:
+            if span > 0.0:
+                points += [side / 2, side]
+            continue
+        if span <= 10.0:
+            steps = np.linspace(span / SCREEN_LINEAR_POINTS, span, SCREEN_LINEAR_POINTS)
+        else:
+            steps = np.geomspace(1.0, span, int(np.ceil(SCREEN_POINTS_PER_DECADE * np.log10(span))) + 1)
+        points += list(np.sign(side) * steps)
+    return np.array(points)
+
+
+def _refine(ev, fitted, ties: dict):
+    """A fine grid search of each effect parameter around a fit, then the fit again from the best point.
+
+    Least squares follows the local slope, which a stick-slip trajectory does not have at the scale of a
+    finite-difference step; the grids (``REFINE_SPANS``, ``REFINE_POINTS``; one batched call each) find
+    the narrow minimum first.
+    """
+    knobs, x = fitted.knobs, fitted.x.copy()
+    best = fitted.cost_fit
+    improved = False
+    for j, k in enumerate(knobs):
+        if k.prior:
+            continue
+        for span in REFINE_SPANS:
+            half = span * max(abs(x[j] + k.start / k.unit), 1.0)  # relative to the value, at least a scale step
+            X = np.repeat(x[None, :], REFINE_POINTS, axis=0)
+            X[:, j] = np.clip(x[j] + np.linspace(-half, half, REFINE_POINTS), k.lo, k.hi)
+            costs = np.mean(ev.residuals(ev.params(knobs, X, ties), "fit") ** 2, axis=1)
+            i = int(np.argmin(costs))
+            if costs[i] < best:
+                best, x, improved = float(costs[i]), X[i].copy(), True
+    if not improved:
+        return fitted
+    refitted = fit(ev, knobs, ties, x)
+    return refitted if refitted.cost_fit < fitted.cost_fit else fitted
 
 
 def _x_for(knobs, values: dict) -> np.ndarray:
@@ -112,10 +168,10 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
     bfit = fit(ev, bknobs, {}, np.zeros(len(bknobs)))
     bvalues = bfit.values
 
-    # 3a. start-value scan of every candidate (one batched call), baseline at its optimum
-    # around the calibrated baseline and around the design values: a large effect pulls the calibration to
-    # its bounds, and a scan around that point alone missed coulomb_friction; one around the design values
-    # alone missed a large decalibration
+    # 3a. screen of every candidate (one batched call), baseline at its optimum: each effect parameter on a
+    # grid over its whole physical range (``magnitude_grid``), around the calibrated baseline and around the
+    # design values (a large effect pulls the calibration to its bounds, and a screen around that point alone
+    # missed coulomb_friction; one around the design values alone missed a large decalibration)
     cand_knobs, rows, owners = {}, [], []
     for effect in setup.candidates:
         knobs = _effect_knobs(setup, effect, bknobs)
@@ -124,25 +180,16 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
             for j, k in enumerate(knobs):
                 if k.prior:
                     continue
-                for s in SCAN_STEPS:
-                    for sign in (1.0, -1.0):
-                        x = x_base.copy()
-                        x[j] = x_base[j] + sign * s
-                        if k.lo <= x[j] <= k.hi:
-                            rows.append(x)
-                            owners.append(effect)
-    P_scan = np.column_stack([ev.params(cand_knobs[e], x[None, :], ties_all.get(e, {}))[:, 0] for e, x in zip(owners, rows)])
-    R = ev.residuals(P_scan, "fit")
-    costs = np.mean(R ** 2, axis=1)
-    scan = {}
-    for e, x, c in zip(owners, rows, costs):
-        if e not in scan or c < scan[e][1]:
-            scan[e] = (x, float(c))
+                for xj in magnitude_grid(k):
+                    x = x_base.copy()
+                    x[j] = xj
+                    rows.append(x)
+                    owners.append(effect)
     # a Gauss-Newton step from the calibrated baseline per candidate (a score test): all the finite differences
     # of all candidates' parameters in the same call; it sees effects whose parameters only act jointly
-    # (a decalibration: zero, span and LVDT offset together), which one-at-a-time scan steps miss
+    # (a decalibration: zero, span and LVDT offset together), which one-at-a-time screen points miss
     x_b = bfit.x
-    fd_rows, fd_cols = [np.zeros(0)], []
+    fd_cols = []
     seen = {}
     for effect, knobs in cand_knobs.items():
         xb = _x_for(knobs, bvalues)
@@ -158,22 +205,49 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
     R_fd = ev.residuals(np.column_stack([P0] + fd_cols), "fit")
     r0 = R_fd[0]
     cols = {name: (R_fd[1 + i] - r0) / seen[name][2] for i, name in enumerate(seen)}
+    # Since the stick state (issue 16) the model is far from linear in these parameters: the linear
+    # prediction of the step's cost was a promise the trajectory did not keep (a decalibration step
+    # predicted J ~ 1 and landed at 10^5, then its full fit started there). So each step is simulated,
+    # at GN_STEP_LENGTHS of its length (a line search in the same batched call), and ranked by its real cost.
     for effect, knobs in cand_knobs.items():
         J = np.column_stack([cols[k.name] for k in knobs])
         delta = np.linalg.lstsq(J, -r0, rcond=None)[0]
         xb = _x_for(knobs, bvalues)
-        x_gn = np.clip(xb + delta, [k.lo for k in knobs], [k.hi for k in knobs])
-        pred = float(np.mean((r0 + J @ (x_gn - xb)) ** 2))
-        if effect not in scan or pred < scan[effect][1]:
-            scan[effect] = (x_gn, pred)
+        for alpha in GN_STEP_LENGTHS:
+            rows.append(np.clip(xb + alpha * delta, [k.lo for k in knobs], [k.hi for k in knobs]))
+            owners.append(effect)
+    P_scan = np.column_stack([ev.params(cand_knobs[e], x[None, :], ties_all.get(e, {}))[:, 0] for e, x in zip(owners, rows)])
+    costs = np.mean(ev.residuals(P_scan, "fit") ** 2, axis=1)
+    n_grid = len(rows) - len(cand_knobs) * len(GN_STEP_LENGTHS)
+    starts = {e: {"baseline": (float(bfit.cost_fit), _x_for(k, bvalues))} for e, k in cand_knobs.items()}
+    for i, (e, x, c) in enumerate(zip(owners, rows, costs)):
+        kind = "grid" if i < n_grid else "gauss-newton"
+        if kind not in starts[e] or c < starts[e][kind][0]:
+            starts[e][kind] = (float(c), x)
+    scan = {e: min(xs.values(), key=lambda cx: cx[0])[::-1] for e, xs in starts.items()}
     order = sorted(scan, key=lambda e: scan[e][1])
 
-    # 3b. full fits of the most promising candidates
+    # 3b. full fits of the most promising candidates from their best screen point. Since the stick state a
+    # fit can stop in a false minimum (a decalibration with the I/H zero's sign wrong and the LVDT offset
+    # making up the position, 38 noise sds of pressure error left): the best ``REFINED_FITS`` fits that end
+    # above ``REFIT_ABOVE_J`` are tried again from the best screen-grid point, then from the calibrated
+    # baseline (where those differ from the start already tried), and get a fine search of their effect parameters (stick-slip makes the cost a
+    # needle around the true break-away: 1 % off costs 5x in J).
     fits = {}
     for effect in order[:full_fits]:
-        knobs = cand_knobs[effect]
-        x0 = scan[effect][0] if scan[effect][1] < bfit.cost_fit else _x_for(knobs, bvalues)
-        fits[effect] = fit(ev, knobs, ties_all.get(effect, {}), x0)
+        fits[effect] = fit(ev, cand_knobs[effect], ties_all.get(effect, {}), scan[effect][0])
+    for effect in sorted(fits, key=lambda e: fits[e].cost_fit)[:REFINED_FITS]:
+        ties = ties_all.get(effect, {})
+        tried = [scan[effect][0]]
+        for kind in ("grid", "baseline"):
+            x0 = starts[effect][kind][1]
+            if fits[effect].cost_fit <= REFIT_ABOVE_J or any(np.max(np.abs(x0 - x)) < 0.5 for x in tried):
+                continue
+            tried.append(x0)
+            again = fit(ev, cand_knobs[effect], ties, x0)
+            if again.cost_fit < fits[effect].cost_fit:
+                fits[effect] = again
+        fits[effect] = _refine(ev, fits[effect], ties)
 
     # 2./3c. held-out evaluation of the baseline, the fitted and the scanned candidates in one call
     sets = [("baseline", bknobs, bfit.x, {}, True)]
@@ -234,7 +308,7 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
         "runner_up": runner_up,
         "checks": checks,
         "ranking": [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranking],
-        "baseline": {"heldout_rmse": base_h["rmse"], "heldout_J": base_h["J"], "score": base_h["score"],
+        "baseline": {"effect": None, "heldout_rmse": base_h["rmse"], "heldout_J": base_h["J"], "score": base_h["score"],
                      "params": bvalues, "params_sd": bfit.sd, "heldout": base_h["channels"]},
         "extended": {"effect": cause if ext else None, "heldout_rmse": ext_h["rmse"], "heldout_J": ext_h["J"],
                      "params": ext_values, "params_sd": fits[cause].sd if ext else bfit.sd,
