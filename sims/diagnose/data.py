@@ -29,6 +29,10 @@ COMMAND_BLOCK_S = 0.005
 WARMUP_S = 0.3           # residuals before this are ignored: the model starts near, not at, equilibrium
 HELDOUT_FRACTION = 0.4   # one file: the last 40 % of its time is held out
 MIN_SAMPLES = 400        # 0.2 s at 2 kHz: fewer cannot carry a fit and a held-out part
+# A channel whose resolution the sidecar does not declare is taken to be resolved to 12 bits of its full
+# scale, the largest reading in the file (a gauge reads from zero): 195 Pa on an 8 bar pressure, 10 um on a
+# 40 mm LVDT reading. Stated, not measured: a 12-bit acquisition is the coarse end of what rigs log.
+DEFAULT_RESOLUTION_BITS = 12
 
 
 def command_input_profile(name: str, command_times: np.ndarray, command_ma: np.ndarray, end_s: float) -> Profile:
@@ -55,6 +59,35 @@ def noise_sigma(x: np.ndarray) -> float:
     if sigma <= 0:  # a quantised, nearly constant channel: fall back on the plain sd of the differences
         sigma = np.std(d2) / np.sqrt(6.0)
     return float(max(sigma, 1e-12))
+
+
+def channel_resolution(path: str, meta: dict, column: str, values: np.ndarray) -> tuple[float, str]:
+    """The smallest step channel ``column`` resolves [its unit], and where that comes from ("declared"/"default").
+
+    Declared in the sidecar (``resolution: {column: step}``, measured-data format), else
+    ``DEFAULT_RESOLUTION_BITS`` bits of the largest absolute reading.
+    """
+    declared = meta.get("resolution") or {}
+    if not isinstance(declared, dict):
+        raise InputError(f"{path}.meta.yaml: resolution: must be a mapping of column: step, got {type(declared).__name__}")
+    if column in declared:
+        step = declared[column]
+        if isinstance(step, bool) or not isinstance(step, (int, float)) or not np.isfinite(step) or step <= 0:
+            raise InputError(f"{path}.meta.yaml: resolution.{column}: must be a positive number, got {step!r}")
+        return float(step), "declared"
+    full_scale = float(np.max(np.abs(values))) if values.size else 0.0
+    return full_scale / 2.0 ** DEFAULT_RESOLUTION_BITS, "default"
+
+
+def floored_noise_sigma(values: np.ndarray, resolution: float) -> float:
+    """The channel's noise sd: the second-difference estimate (``noise_sigma``), at least the quantisation
+    noise of its resolution, q / sqrt(12).
+
+    Without the floor an exact (digitally logged) channel had a noise estimate of 1e-6 of its unit, so a
+    15 Pa model mismatch on 8 bar counted as 25,000 noise sds and every diagnosis said `unexplained`;
+    and a coarsely quantised channel, whose second differences are mostly 0, came out far below its step.
+    """
+    return max(noise_sigma(values), resolution / np.sqrt(12.0))
 
 
 def _rdp(t: np.ndarray, y: np.ndarray, tol: float) -> np.ndarray:
@@ -132,11 +165,12 @@ class Test:
     time_s: np.ndarray
     command_ma: np.ndarray
     channels: dict                 # column -> measured values
-    sigma: dict                    # column -> noise sd
+    sigma: dict                    # column -> noise sd (floored by the channel's resolution)
     profile: Profile
     fit_mask: np.ndarray | None = None
     heldout_mask: np.ndarray | None = None
     meta: dict = field(default_factory=dict)
+    resolution: dict = field(default_factory=dict)  # column -> (step in its unit, "declared" or "default")
 
     @property
     def key(self) -> str:
@@ -172,7 +206,7 @@ def read_command_test(path: str, spec) -> Test:
     t = frame["time_s"].to_numpy(float)
     if t[0] != 0.0:
         t = t - t[0]
-    chans, sig = {}, {}
+    chans, sig, resolution = {}, {}, {}
     for col in channels:
         if col in frame:
             x = frame[col].to_numpy(float)
@@ -181,8 +215,10 @@ def read_command_test(path: str, spec) -> Test:
                 row = int(np.flatnonzero(bad)[0]) + 2
                 raise InputError(f"{path}: column '{col}', row {row}: NaN or inf in a measured channel")
             chans[col] = x
-            sig[col] = noise_sigma(x)
-    return Test(str(path), t, cmd, chans, sig, command_profile(t, cmd, Path(path).stem), meta=meta)
+            resolution[col] = channel_resolution(str(path), meta, col, x)
+            sig[col] = floored_noise_sigma(x, resolution[col][0])
+    return Test(str(path), t, cmd, chans, sig, command_profile(t, cmd, Path(path).stem), meta=meta,
+                resolution=resolution)
 
 
 def split_last_fraction(test: Test, _path: str = "") -> float:
