@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from sims.diagnose.cli import main as diagnose_main
 from sims.diagnose.core import diagnose
@@ -107,6 +108,42 @@ def test_cli_json_out_and_override(tmp_path, capsys):
     # the text report names the verdict
     rc = diagnose_main(["--data", str(case / "test.csv")])
     assert rc == 0 and "verdict: sensor_lag" in capsys.readouterr().out
+
+
+def test_exact_channel_does_not_make_clean_data_unexplained(tmp_path):
+    """A digitally logged (noise-free) supply pressure with a 15 Pa model mismatch: its noise estimate alone is
+    ~1e-3 Pa (the mismatch 25,000 noise sds); floored by 12 bits of its full scale (58 Pa) the case is clean."""
+    case = _generate(tmp_path, CLEAN_SEEDS[0], "none")
+    truth = json.loads((case / "truth.json").read_text())
+    frame = pd.read_csv(case / "test.csv")
+    frame["p_supply_pa"] = truth["overrides"]["supply_pressure_pa"] - 15.0 * frame["position_m"] / 0.05
+    frame.to_csv(case / "test.csv", index=False, float_format="%.9g")
+    meta = yaml.safe_load((case / "test.csv.meta.yaml").read_text())
+    del meta["resolution"]["p_supply_pa"]  # not declared: the default floor applies
+    (case / "test.csv.meta.yaml").write_text(yaml.safe_dump(meta))
+    r = diagnose([str(case / "test.csv")], dt_s=DT, keep_traces=False)
+    assert r["cause"] == "none", r["checks"]
+    sigma = r["split"][0]["noise_sd"]["p_supply_pa"]
+    assert sigma == pytest.approx(frame["p_supply_pa"].abs().max() / 2 ** 12 / np.sqrt(12), rel=1e-9)
+
+
+def test_noise_floor_of_a_coarse_channel(tmp_path):
+    """A channel quantised far above its noise (a load pin read in 100 N steps, 5 N of noise, holding): its
+    samples barely change, so the second-difference estimate alone is far below the quantisation noise
+    q / sqrt(12) and the channel would dominate the fit; the declared resolution floors it there (neither
+    dominating nor vanishing), the default is 12 bits of the largest reading, and a bad declaration is one line."""
+    rng = np.random.default_rng(1)
+    step = 100.0
+    coarse = np.round((3020.0 + rng.normal(0.0, 5.0, 4000)) / step) * step
+    from sims.diagnose.data import channel_resolution, floored_noise_sigma, noise_sigma
+    assert noise_sigma(coarse) < 0.1 * step / np.sqrt(12)
+    resolution, where = channel_resolution("x.csv", {"resolution": {"force_n": step}}, "force_n", coarse)
+    assert (resolution, where) == (step, "declared")
+    assert floored_noise_sigma(coarse, resolution) == pytest.approx(step / np.sqrt(12))
+    assert channel_resolution("x.csv", {}, "force_n", coarse) == (3000.0 / 4096, "default")
+    f = _bad(tmp_path, "ok.csv", _good_frame())
+    Path(str(f) + ".meta.yaml").write_text("resolution: {position_m: -1}\n")
+    assert diagnose_main(["--data", str(f)]) == 2
 
 
 def test_two_files_last_held_out(tmp_path):

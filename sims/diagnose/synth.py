@@ -6,7 +6,8 @@ command-driven rig: sensors, effect ranges, the test pattern) gets the command-t
 draws one case from the seed (which effect, its magnitude within the detectable range, the baseline knobs
 perturbed by a few percent around the parameter table's defaults), simulates it at the kernel's error
 control sampled at the rig's rate, adds the rig's measurement noise and quantisation and writes
-``DIR/test.csv`` (measured-data format). What was drawn goes to ``DIR/truth.json``, which the diagnosis
+``DIR/test.csv`` (measured-data format) with its sidecar ``DIR/test.csv.meta.yaml`` (the model and each
+channel's ``resolution``, the rig's quantisation step). What was drawn goes to ``DIR/truth.json``, which the diagnosis
 never reads: the tests run the generator in a separate process and open the truth only to grade the
 verdict. A model whose setup declares its own generator (``synthesise``) gets the remaining arguments.
 """
@@ -19,7 +20,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import yaml
 
+from ..parameters import InputError
 from .data import command_input_profile
 
 TRUTH_DT_S = None  # the kernel's error control (a fixed step only with --dt)
@@ -32,8 +35,9 @@ def points_profile(points, name: str = "synthetic"):
     return command_input_profile(name, t, ma, float(t[-1]))
 
 
-def draw_case(spec, seed: int, effect: str | None = "random") -> dict:
-    """Which effect (None = clean), its parameters and the perturbed baseline, from a seed."""
+def draw_case(spec, seed: int, effect: str | None = "random", fixed: dict | None = None) -> dict:
+    """Which effect (None = clean), its parameters and the perturbed baseline, from a seed; ``fixed``
+    parameter values replace what is drawn (a given magnitude: ``--set``)."""
     setup = spec.diagnosis
     rig = setup.synthetic_test
     rng = np.random.default_rng(seed)
@@ -50,6 +54,9 @@ def draw_case(spec, seed: int, effect: str | None = "random") -> dict:
             if name in rig["signed"] and rng.random() < 0.5:
                 v = -v
             overrides[name] = v
+    for name, value in (fixed or {}).items():
+        overrides[name] = spec.table.check_value(name, value, "--set")
+    if effect is not None:
         for dep, (src, offset) in setup.ties.get(effect, {}).items():  # as the fit ties them
             overrides[dep] = overrides[src] + offset
     return {"seed": int(seed), "effect": effect or "none", "overrides": {k: float(v) for k, v in overrides.items()}}
@@ -69,7 +76,7 @@ def measure(spec, trace: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame
 
 
 def generate(seed: int, out_dir: str | Path, effect: str | None = "random", points=None, model: str | None = None,
-             dt_s: float | None = TRUTH_DT_S) -> dict:
+             dt_s: float | None = TRUTH_DT_S, fixed: dict | None = None) -> dict:
     """Write DIR/test.csv (and DIR/truth.json); returns the truth."""
     from ..simulate import simulate
     from .core import resolve
@@ -77,7 +84,7 @@ def generate(seed: int, out_dir: str | Path, effect: str | None = "random", poin
     rig = spec.diagnosis.synthetic_test
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    case = draw_case(spec, seed, effect)
+    case = draw_case(spec, seed, effect, fixed)
     prof = points_profile(points or rig["test_points"]())
     # Sampled at the rig's rate by the kernel's dense output, whatever the step: interpolating a coarser
     # trace afterwards would also interpolate the command across its jumps (a half step at one sample).
@@ -87,6 +94,9 @@ def generate(seed: int, out_dir: str | Path, effect: str | None = "random", poin
     tr = res.traces[0]
     frame = measure(spec, tr, np.random.default_rng(seed + 1_000_003))
     frame.to_csv(out_dir / "test.csv", index=False, float_format="%.9g")
+    # The sidecar says what a rig's data sheet says: the model and each channel's quantisation step.
+    sidecar = {"model": spec.name, "resolution": {col: float(q) for col, (_sigma, q) in rig["sensors"].items()}}
+    (out_dir / "test.csv.meta.yaml").write_text(yaml.safe_dump(sidecar, sort_keys=False))
     (out_dir / "truth.json").write_text(json.dumps(case, indent=1))
     return case
 
@@ -108,7 +118,18 @@ def main(argv=None) -> int:
     ap.add_argument("--effect", default="random", help="an effect name, 'none' for a clean case, or 'random'")
     ap.add_argument("--duration", type=float, default=None, help="repeat the test pattern up to this many seconds")
     ap.add_argument("--dt", type=float, default=TRUTH_DT_S, help="a fixed integration step of the truth [s] (default: error control)")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="a parameter value instead of the drawn one (repeat), e.g. the effect's magnitude")
     a = ap.parse_args(rest)
+    fixed = {}
+    for item in a.set:
+        name, sep, value = item.partition("=")
+        try:
+            fixed[name] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep:
+            raise InputError(f"--set: expected NAME=VALUE with a number, got {item!r}")
     pts = setup.synthetic_test["test_points"]()
     if a.duration:
         base = list(pts)
@@ -118,7 +139,7 @@ def main(argv=None) -> int:
             pts += [(t + k * period, f) for t, f in base[1:]]
             k += 1
         pts = [p for p in pts if p[0] <= a.duration]
-    generate(a.seed, a.out, None if a.effect == "none" else a.effect, pts, model=spec.name, dt_s=a.dt)
+    generate(a.seed, a.out, None if a.effect == "none" else a.effect, pts, model=spec.name, dt_s=a.dt, fixed=fixed)
     return 0
 
 
