@@ -171,6 +171,11 @@ def test_cli_single_file_time_split(data_dir, tmp_path):
     assert p.returncode == 0, p.stderr
     r = json.loads(p.stdout)
     assert "split in time" in r["split"]
+    # one schema for every model: the same key structure as the recorded st_lp diagnosis
+    from pathlib import Path
+    from sims.diagnose.report import schema_structure
+    st_lp = json.loads((Path(__file__).parent / "data" / "behaviour" / "diagnosis_st_lp_leakage.json").read_text())
+    assert schema_structure(r) == schema_structure(st_lp)
     assert r["extended"]["heldout"]["position_rmse_m"] <= 0.220e-3 * MARGIN
     assert r["beats_black_box"]
     assert {f.name for f in out.iterdir()} >= {"diagnosis.json", "diagnosis.png", "report.html"}

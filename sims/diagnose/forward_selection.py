@@ -29,6 +29,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import lfilter
 
+from ..parameters import InputError
 from ..simulate import metric_settings, run_kernel
 from .setup import Part
 
@@ -332,10 +333,12 @@ def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_
 
 
 def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], mode: str, dt_s: float | None = None,
-        keep_traces: bool = True, log=None, max_effects: int = 3) -> dict:
+        keep_traces: bool = True, log=None, max_effects: int = 3, discover: bool | None = None) -> dict:
     """The whole strategy on measured runs (read and split by the pipeline); returns a JSON-able dict (plus
     ``_traces`` for the plots). ``dt_s`` is refused by the pipeline (the setup's fixed step); the traces are
     always kept (the figure needs them)."""
+    if discover:
+        raise InputError(f"--discover: not available for the {spec.name} diagnosis (forward_selection) yet")
     t_start = time.perf_counter()
     log = log or (lambda *_a, **_k: None)
     dt = setup.fixed_dt_s
@@ -409,9 +412,13 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         "heldout_parts": d["heldout_parts"],
         "controller": controller or "parameter table defaults (no motor_cmd in the fitted part)",
         "black_box": bb,
-        "baseline": {**d["baseline"], "heldout_by_segment": by_segment.get("baseline", {})},
-        "extended": {**d["extended"], "heldout_by_segment": by_segment.get("extended", {})},
         "cause": d["cause"],
+        # the common schema of every model (sims.diagnose.report.SCHEMA): the first round's candidates
+        # on top of the baseline, and the baseline and extended model with heldout_rmse and params
+        "ranking": [_schema_entry(r) for r in (d["rounds"][0]["ranking"] if d["rounds"] else [])],
+        "baseline": _schema_model(d["baseline"], None, by_segment.get("baseline", {})),
+        "extended": _schema_model(d["extended"], " + ".join(d["extended"]["effects"]) or None,
+                                  by_segment.get("extended", {})),
         "cause_meaning": setup.effect_meanings.get(d["cause"], {"none": "the baseline explains the held-out data within its noise"}.get(
             d["cause"], "structure left that no candidate removes by the margin")),
         "noise_cost": d["noise_cost"],
@@ -427,6 +434,21 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
     }
 
 
+def _schema_entry(candidate: dict) -> dict:
+    """A ranking entry in the common schema: heldout_rmse is the held-out position RMSE [m], params_sd the sds."""
+    out = {k: v for k, v in candidate.items() if k != "sd"}
+    return {"effect": out.pop("effect"), "heldout_rmse": candidate["heldout_position_rmse_m"],
+            "params": out.pop("params"), "params_sd": candidate["sd"], **out}
+
+
+def _schema_model(model: dict, effect: str | None, by_segment: dict) -> dict:
+    """The baseline or extended model in the common schema (params, params_sd, heldout_rmse [m]; the
+    held-out figures of this strategy under heldout)."""
+    rest = {k: v for k, v in model.items() if k not in ("values", "sd", "heldout")}
+    return {"effect": effect, "heldout_rmse": model["heldout"]["position_rmse_m"], "params": model["values"],
+            "params_sd": model["sd"], "heldout": model["heldout"], **rest, "heldout_by_segment": by_segment}
+
+
 # --- report: the text and the figure of this strategy (sims.diagnose.report writes the files) -------------
 def text(result: dict) -> str:
     b, e, bb = result["baseline"], result["extended"], result["black_box"]
@@ -439,7 +461,7 @@ def text(result: dict) -> str:
     L.append("   controller: " + (ctl if isinstance(ctl, str) else
              f"{ctl['controller_gain_cmd_m'] / 1e3:.0f} counts/mm, retraction x {ctl['controller_retract_gain_ratio']:.2f}, "
              f"saturation {ctl['controller_saturation_cmd']:.0f} counts (from motor_cmd on the fitted part)"))
-    L.append("1. calibrated baseline: " + ", ".join(f"{n} = {v:.3g} +- {b['sd'][n]:.2g}" for n, v in b["values"].items()))
+    L.append("1. calibrated baseline: " + ", ".join(f"{n} = {v:.3g} +- {b['params_sd'][n]:.2g}" for n, v in b["params"].items()))
     if b["at_bound"]:
         L.append(f"   at the bound of its fitted range: {', '.join(b['at_bound'])}")
     h = b["heldout"]

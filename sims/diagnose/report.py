@@ -13,6 +13,41 @@ import yaml
 
 from ..io import atomic_write_bytes
 
+# The JSON schema every strategy's result follows (docs/diagnosis.md, "The JSON object"): key -> type, a
+# nested dict for an object, a one-item list for a list of objects. A strategy adds keys of its own next
+# to these (bic_scan: checks, runner_up; forward_selection: black_box, rounds, ...); these keep one meaning.
+_MODEL = {"effect": (str, type(None)),      # the effect(s) this parameter set includes (None: the baseline)
+          "heldout_rmse": float,            # held-out position RMSE [m]
+          "params": dict,                   # fitted parameter values (table names, SI units)
+          "params_sd": dict,                # their standard deviations (may be empty for a scan-only entry)
+          "heldout": dict}                  # the strategy's held-out figures (per channel / per part)
+SCHEMA = {"model": str, "data": list, "cause": str, "gain_pct": float,
+          "ranking": [{"effect": str, "heldout_rmse": float, "params": dict, "params_sd": dict}],
+          "baseline": _MODEL, "extended": _MODEL}
+
+
+def schema_structure(obj, schema=SCHEMA):
+    """The key structure of ``obj`` (a result or its JSON) restricted to ``schema``, with the JSON type of each
+    leaf; raises ValueError naming the first key that is missing or of the wrong type."""
+    out = {}
+    for key, kind in schema.items():
+        if key not in obj:
+            raise ValueError(f"diagnosis JSON: key '{key}' missing")
+        value = obj[key]
+        if isinstance(kind, dict):
+            out[key] = schema_structure(value, kind)
+        elif isinstance(kind, list):
+            if not isinstance(value, list):
+                raise ValueError(f"diagnosis JSON: '{key}' must be a list")
+            out[key] = [schema_structure(v, kind[0]) for v in value[:1]]
+        else:
+            kinds = kind if isinstance(kind, tuple) else (kind,)
+            ok = isinstance(value, kinds) or (float in kinds and isinstance(value, (int, float)) and not isinstance(value, bool))
+            if not ok:
+                raise ValueError(f"diagnosis JSON: '{key}' is {type(value).__name__}, not {' or '.join(k.__name__ for k in kinds)}")
+            out[key] = "/".join(k.__name__ for k in kinds)
+    return out
+
 
 def public(result: dict) -> dict:
     """The JSON object: everything but the traces."""
