@@ -21,19 +21,19 @@ import numpy as np
 
 from ..parameters import InputError
 from .fit import FD_STEP, Evaluator, Knob, fit
+from .setup import vocabulary_effect
 from .stats import channel_stats
 
 SCORE_MARGIN = 50.0      # BIC units (ln-likelihood x 2): "very strong" evidence is > 10
 EXCESS_REMOVED = 0.5
 CLOSE_TO_WHITE = 1.0
-SCREEN_POINTS_PER_DECADE = 4  # magnitude grid of the screen: about x1.8 between points where a range spans decades
+SCREEN_POINTS_PER_DECADE = 3  # magnitude grid of the screen: about x2.2 between points where a range spans decades
 SCREEN_LINEAR_POINTS = 4      # a range within 10 scale steps of the start: this many evenly spaced points a side
 GN_STEP_LENGTHS = (1.0, 0.3, 0.1)  # fractions of each Gauss-Newton step that are simulated (a line search)
-FULL_FITS = 4            # candidates fully fitted after the screen (the rest keep their screen score)
-REFINED_FITS = 2         # the best fitted candidates whose effect parameters get a fine search after the fit
-REFIT_ABOVE_J = 2.0     # a fit ending above twice the noise level is tried again from another start
-REFINE_SPANS = (0.1, 0.012)   # the fine search: relative half-widths of its two grids around the fitted value
-REFINE_POINTS = 17            # points per grid
+FULL_FITS = 5            # candidates fully fitted after the screen (the rest keep their screen score): 4 left
+                         # air_entrainment out once the I/H lag joined the candidates (its screen point is coarse)
+REFIT_ABOVE_J = 2.0     # the best full fit, if it ends above twice the noise level, is tried again (below)
+MAX_RETRIES = 3         # at most this many fits again
 
 
 def _known_parameters(spec, tests) -> dict:
@@ -83,33 +83,6 @@ def magnitude_grid(knob: Knob) -> np.ndarray:
     return np.array(points)
 
 
-def _refine(ev, fitted, ties: dict):
-    """A fine grid search of each effect parameter around a fit, then the fit again from the best point.
-
-    Least squares follows the local slope, which a stick-slip trajectory does not have at the scale of a
-    finite-difference step; the grids (``REFINE_SPANS``, ``REFINE_POINTS``; one batched call each) find
-    the narrow minimum first.
-    """
-    knobs, x = fitted.knobs, fitted.x.copy()
-    best = fitted.cost_fit
-    improved = False
-    for j, k in enumerate(knobs):
-        if k.prior:
-            continue
-        for span in REFINE_SPANS:
-            half = span * max(abs(x[j] + k.start / k.unit), 1.0)  # relative to the value, at least a scale step
-            X = np.repeat(x[None, :], REFINE_POINTS, axis=0)
-            X[:, j] = np.clip(x[j] + np.linspace(-half, half, REFINE_POINTS), k.lo, k.hi)
-            costs = np.mean(ev.residuals(ev.params(knobs, X, ties), "fit") ** 2, axis=1)
-            i = int(np.argmin(costs))
-            if costs[i] < best:
-                best, x, improved = float(costs[i]), X[i].copy(), True
-    if not improved:
-        return fitted
-    refitted = fit(ev, knobs, ties, x)
-    return refitted if refitted.cost_fit < fitted.cost_fit else fitted
-
-
 def _x_for(knobs, values: dict) -> np.ndarray:
     """x of a knob list reproducing parameter values (where known), else 0."""
     return np.array([(values[k.name] - k.start) / k.unit if k.name in values else 0.0 for k in knobs])
@@ -147,9 +120,11 @@ def _heldout_summary(ev, tests, P, stroke, n_params, segments) -> list[dict]:
 
 
 def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, dt_s: float | None = None,
-        keep_traces: bool = True, log=None, full_fits: int = FULL_FITS) -> dict:
+        keep_traces: bool = True, log=None, full_fits: int = FULL_FITS, discover: bool | None = None) -> dict:
     """Diagnose measured tests (read and split by the pipeline); returns the report as a plain dict
-    (JSON-able apart from ``_traces``). ``mode`` and ``log`` are not used: the split is reported per file."""
+    (JSON-able apart from ``_traces``). ``mode`` and ``log`` are not used: the split is reported per file.
+    ``discover``: True runs ``sims.diagnose.discover`` after the verdict, False never, None (the default) when
+    the verdict is ``unexplained``."""
     t_start = time.perf_counter()
     for test in tests:
         test.set_parts(fit_parts, held_parts)
@@ -209,19 +184,35 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
     # prediction of the step's cost was a promise the trajectory did not keep (a decalibration step
     # predicted J ~ 1 and landed at 10^5, then its full fit started there). So each step is simulated,
     # at GN_STEP_LENGTHS of its length (a line search in the same batched call), and ranked by its real cost.
+    # Also a step fitted to each measured channel alone (the full step at 1 only): the pilot pressure alone
+    # puts a decalibration's I/H zero where it is, where the whole residual, dominated by the LVDT, can put
+    # it on the wrong side of a ridge (the zero's sign wrong, the LVDT offset making up the position).
+    channel_rows = {col: np.concatenate([np.full(int(t.fit_mask.sum()), c == col) for t in tests if t.fit_mask.any()
+                                         for c in t.channels]) for col in {c for t in tests for c in t.channels}}
+    kinds = []
     for effect, knobs in cand_knobs.items():
         J = np.column_stack([cols[k.name] for k in knobs])
-        delta = np.linalg.lstsq(J, -r0, rcond=None)[0]
         xb = _x_for(knobs, bvalues)
+        lo_x, hi_x = [k.lo for k in knobs], [k.hi for k in knobs]
+        delta = np.linalg.lstsq(J, -r0, rcond=None)[0]
         for alpha in GN_STEP_LENGTHS:
-            rows.append(np.clip(xb + alpha * delta, [k.lo for k in knobs], [k.hi for k in knobs]))
+            rows.append(np.clip(xb + alpha * delta, lo_x, hi_x))
             owners.append(effect)
+            kinds.append("gauss-newton")
+        free = np.array([not k.prior for k in knobs])  # one channel cannot pin the baseline knobs: they stay
+        for col, sel in sorted(channel_rows.items()):
+            delta = np.zeros(len(knobs))
+            delta[free] = np.linalg.lstsq(J[sel][:, free], -r0[sel], rcond=None)[0]
+            if np.max(np.abs(delta)) < 0.5:
+                continue  # the channel does not see this effect
+            rows.append(np.clip(xb + delta, lo_x, hi_x))
+            owners.append(effect)
+            kinds.append(f"gauss-newton on {col}")
     P_scan = np.column_stack([ev.params(cand_knobs[e], x[None, :], ties_all.get(e, {}))[:, 0] for e, x in zip(owners, rows)])
     costs = np.mean(ev.residuals(P_scan, "fit") ** 2, axis=1)
-    n_grid = len(rows) - len(cand_knobs) * len(GN_STEP_LENGTHS)
+    kinds = ["grid"] * (len(rows) - len(kinds)) + kinds
     starts = {e: {"baseline": (float(bfit.cost_fit), _x_for(k, bvalues))} for e, k in cand_knobs.items()}
-    for i, (e, x, c) in enumerate(zip(owners, rows, costs)):
-        kind = "grid" if i < n_grid else "gauss-newton"
+    for e, x, c, kind in zip(owners, rows, costs, kinds):
         if kind not in starts[e] or c < starts[e][kind][0]:
             starts[e][kind] = (float(c), x)
     scan = {e: min(xs.values(), key=lambda cx: cx[0])[::-1] for e, xs in starts.items()}
@@ -229,25 +220,31 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
 
     # 3b. full fits of the most promising candidates from their best screen point. Since the stick state a
     # fit can stop in a false minimum (a decalibration with the I/H zero's sign wrong and the LVDT offset
-    # making up the position, 38 noise sds of pressure error left): the best ``REFINED_FITS`` fits that end
-    # above ``REFIT_ABOVE_J`` are tried again from the best screen-grid point, then from the calibrated
-    # baseline (where those differ from the start already tried), and get a fine search of their effect parameters (stick-slip makes the cost a
-    # needle around the true break-away: 1 % off costs 5x in J).
+    # making up the position, 38 noise sds of pressure error left): between it and the truth the position
+    # error rises to 56 noise sds (the servo spool's friction band shifts with the zero), a real ridge. So
+    # the best fit, if it ends above ``REFIT_ABOVE_J``, is fitted again from the single-channel Gauss-Newton
+    # steps (best first), then the best grid point and the calibrated baseline, at most ``MAX_RETRIES``
+    # times, until one ends below.
     fits = {}
     for effect in order[:full_fits]:
         fits[effect] = fit(ev, cand_knobs[effect], ties_all.get(effect, {}), scan[effect][0])
-    for effect in sorted(fits, key=lambda e: fits[e].cost_fit)[:REFINED_FITS]:
+    if fits:
+        effect = min(fits, key=lambda e: fits[e].cost_fit)
         ties = ties_all.get(effect, {})
-        tried = [scan[effect][0]]
-        for kind in ("grid", "baseline"):
-            x0 = starts[effect][kind][1]
-            if fits[effect].cost_fit <= REFIT_ABOVE_J or any(np.max(np.abs(x0 - x)) < 0.5 for x in tried):
+        tried = [scan[effect][0], fits[effect].x]
+        by_channel = sorted((cx for kind, cx in starts[effect].items() if kind.startswith("gauss-newton on")),
+                            key=lambda cx: cx[0])
+        retries = 0
+        for _cost, x0 in by_channel + [starts[effect][k] for k in ("grid", "baseline") if k in starts[effect]]:
+            if fits[effect].cost_fit <= REFIT_ABOVE_J or retries >= MAX_RETRIES:
+                break
+            if any(np.max(np.abs(x0 - x)) < 0.5 for x in tried):
                 continue
             tried.append(x0)
+            retries += 1
             again = fit(ev, cand_knobs[effect], ties, x0)
             if again.cost_fit < fits[effect].cost_fit:
                 fits[effect] = again
-        fits[effect] = _refine(ev, fits[effect], ties)
 
     # 2./3c. held-out evaluation of the baseline, the fitted and the scanned candidates in one call
     sets = [("baseline", bknobs, bfit.x, {}, True)]
@@ -265,7 +262,8 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
         f = fits.get(effect)
         eff_names = list(setup.candidates[effect])
         vals = f.values if f else {k.name: float(k.start + k.unit * xi) for k, xi in zip(knobs, x)}
-        ranking.append({"effect": effect, "score": h["score"], "heldout_rmse": h["rmse"], "heldout_J": h["J"],
+        ranking.append({"effect": vocabulary_effect(effect), "site": setup.sites.get(effect), "candidate": effect,
+                        "score": h["score"], "heldout_rmse": h["rmse"], "heldout_J": h["J"],
                         "structure": h["structure"], "fitted": fitted,
                         "params": {n: vals[n] for n in eff_names},
                         "params_sd": {n: f.sd[n] for n in eff_names} if f else {},
@@ -279,23 +277,26 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
     checks = {"baseline_white": base_h["white"], "score_gain": base_h["score"] - best["score"],
               "excess_removed": removed, "best_structure": best["structure"]}
     if base_h["white"]:
-        cause = "none"
+        verdict = "none"
     elif (checks["score_gain"] >= SCORE_MARGIN and removed >= EXCESS_REMOVED and best["structure"] <= CLOSE_TO_WHITE):
-        cause = best["effect"]
+        verdict = best["candidate"]
     else:
-        cause = "unexplained"
-    runner = ranking[1] if cause not in ("none", "unexplained") else ranking[0]
-    if cause in ("none", "unexplained"):
-        runner_up = {"effect": ranking[0]["effect"], "score_gap_to_baseline": base_h["score"] - ranking[0]["score"]}
+        verdict = "unexplained"
+    named = verdict not in ("none", "unexplained")
+    cause = vocabulary_effect(verdict)
+    runner = ranking[1] if named else ranking[0]
+    if not named:
+        runner_up = {"effect": ranking[0]["effect"], "site": ranking[0]["site"],
+                     "score_gap_to_baseline": base_h["score"] - ranking[0]["score"]}
     else:
-        runner_up = {"effect": runner["effect"], "score_gap": runner["score"] - best["score"],
+        runner_up = {"effect": runner["effect"], "site": runner["site"], "score_gap": runner["score"] - best["score"],
                      "heldout_rmse": runner["heldout_rmse"]}
-    ext = best if cause not in ("none", "unexplained") else None
+    ext = best if named else None
     ext_values = dict(ext["_all"]) if ext else dict(bvalues)
     ext_h = ext["_h"] if ext else base_h
     gain = 100.0 * (1.0 - ext_h["rmse"] / base_h["rmse"]) if base_h["rmse"] > 0 else 0.0
     overrides = {n: float(v) for n, v in ext_values.items()}
-    for dep, (src, off) in (ties_all.get(cause, {}) if ext else {}).items():
+    for dep, (src, off) in (ties_all.get(verdict, {}) if ext else {}).items():
         overrides[dep] = float(overrides[src] + off)
 
     result = {
@@ -305,23 +306,31 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
                    "heldout_s": [float(t.time_s[t.heldout_mask][0]), float(t.time_s[t.heldout_mask][-1])] if t.heldout_mask.any() else None,
                    "noise_sd": t.sigma} for t in tests],
         "cause": cause,
+        "site": setup.sites.get(verdict) if named else None,   # where the named effect acts
+        "candidate": verdict,                                  # the setup's candidate (effect@site), or the cause
         "runner_up": runner_up,
         "checks": checks,
         "ranking": [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranking],
         "baseline": {"effect": None, "heldout_rmse": base_h["rmse"], "heldout_J": base_h["J"], "score": base_h["score"],
                      "params": bvalues, "params_sd": bfit.sd, "heldout": base_h["channels"]},
-        "extended": {"effect": cause if ext else None, "heldout_rmse": ext_h["rmse"], "heldout_J": ext_h["J"],
-                     "params": ext_values, "params_sd": fits[cause].sd if ext else bfit.sd,
+        "extended": {"effect": cause if ext else None, "site": setup.sites.get(verdict) if ext else None, "heldout_rmse": ext_h["rmse"], "heldout_J": ext_h["J"],
+                     "params": ext_values, "params_sd": fits[verdict].sd if ext else bfit.sd,
                      "heldout": ext_h["channels"]},
         "gain_pct": gain,
         "override": overrides,
         "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": ev.n_sim, "dt_s": ev.dt_s,
                    "solver": ev.solver.describe()},
     }
+    b_tr = None
+    if (discover or (discover is None and verdict == "unexplained")) and setup.discovery_sites:
+        from .discover import discover as discover_terms
+        b_tr = ev.traces(P[:, :1])
+        named = {"effect": ranking[0]["effect"], "site": ranking[0]["site"], "heldout_rmse": ranking[0]["heldout_rmse"]}
+        result["discovery"] = discover_terms(tests, b_tr, setup.discovery_sites, named)
     if keep_traces:
-        Pt = np.column_stack([P[:, 0], ev.params(cand_knobs[cause], fits[cause].x[None, :], ties_all.get(cause, {}))[:, 0]]
+        Pt = np.column_stack([P[:, 0], ev.params(cand_knobs[verdict], fits[verdict].x[None, :], ties_all.get(verdict, {}))[:, 0]]
                              if ext else [P[:, 0], P[:, 0]])
-        b_tr = ev.traces(Pt[:, :1])
+        b_tr = b_tr or ev.traces(Pt[:, :1])
         e_tr = ev.traces(Pt[:, 1:2])
         result["_traces"] = [{"time_s": t.time_s, "command_ma": t.command_ma, "data": t.channels, "heldout": t.heldout_mask,
                               "baseline": b, "extended": e} for t, b, e in zip(tests, b_tr, e_tr)]
@@ -357,16 +366,26 @@ def text(result: dict) -> str:
                  f"{b['score']:.0f}):")
     for r in result["ranking"]:
         ps = ", ".join(f"{n} = {_fmt(v)}" + (f" +- {_fmt(r['params_sd'][n])}" if n in r["params_sd"] else "") for n, v in r["params"].items())
-        lines.append(f"   {r['effect']:22s} score {r['score']:10.0f}  position RMSE {r['heldout_rmse'] * 1e6:9.3g} um  "
+        lines.append(f"   {r['candidate']:30s} score {r['score']:10.0f}  position RMSE {r['heldout_rmse'] * 1e6:9.3g} um  "
                      f"slow error {r['structure']:7.2f} sd  {'fitted' if r['fitted'] else 'scan only'}  {ps}")
     ru = result["runner_up"]
-    lines.append(f"   verdict: {result['cause']}" + (f"; runner-up {ru['effect']}, {ru['score_gap']:.0f} score units behind"
+    lines.append(f"   verdict: {result['cause']}" + (f" at the {result['site']}" if result.get("site") else "")
+                 + (f"; runner-up {ru['effect']}, {ru['score_gap']:.0f} score units behind"
                                                      if "score_gap" in ru else f"; best candidate {ru['effect']}"))
     if e["effect"]:
         lines.append(f"4. extended model ({e['effect']}): " + ", ".join(
             f"{n} = {_fmt(result['ranking'][0]['params'][n])} +- {_fmt(result['ranking'][0]['params_sd'].get(n, float('nan')))}"
             for n in result["ranking"][0]["params"]))
     lines.append(f"   held-out position RMSE {b['heldout_rmse'] * 1e6:.3g} um -> {e['heldout_rmse'] * 1e6:.3g} um: gain {result['gain_pct']:.1f} %")
+    for term in (result.get("discovery") or {}).get("terms", []):
+        h = term["heldout"]
+        lines.append(f"5. discovered at the {term['site']} ({term['equation']}):")
+        lines.append(f"   {term['expression']}")
+        lines.append(f"   held-out {h['channel']} RMSE {h['rmse_before']:.4g} -> {h['rmse_after']:.4g} (gain {h['gain_pct']:.1f} %, "
+                     f"{100 * h['excess_removed']:.0f} % of the error above the noise); resembles {term['resembles']}; "
+                     f"campaign extension: {term['extension']['note']}")
+    if "discovery" in result and not result["discovery"]["terms"]:
+        lines.append("5. discovery: no correction term at the declared sites pays for itself on the held-out data")
     lines.append(f"   ({result['timing']['seconds']:.1f} s, {result['timing']['variant_simulations']} variant simulations, {result['timing']['solver']})")
     return "\n".join(lines)
 

@@ -138,8 +138,13 @@ class FitResult:
     njev: int
 
 
-def fit(ev: Evaluator, knobs: list[Knob], ties: dict, x0: np.ndarray, max_nfev: int = 15) -> FitResult:
-    """scipy least_squares (trf, bounds) with the batched finite-difference Jacobian as ``jac``."""
+def fit(ev: Evaluator, knobs: list[Knob], ties: dict, x0: np.ndarray, max_nfev: int = 15,
+        fd_step: float = FD_STEP) -> FitResult:
+    """scipy least_squares (trf, bounds) with the batched finite-difference Jacobian as ``jac``.
+
+    ``fd_step`` (x units): a step of a whole scale unit gives a secant over the friction band of a part
+    that sticks, where the default step sees the part stuck and a slope of 0 (``bic_scan``'s retry).
+    """
     prior = np.array([k.prior for k in knobs])
     lo = np.array([k.lo for k in knobs])
     hi = np.array([k.hi for k in knobs])
@@ -156,7 +161,7 @@ def fit(ev: Evaluator, knobs: list[Knob], ties: dict, x0: np.ndarray, max_nfev: 
         return stack(x, cache[key])
 
     def jac(x):
-        h = np.where(x + FD_STEP <= hi, FD_STEP, -FD_STEP)
+        h = np.where(x + fd_step <= hi, fd_step, -fd_step)
         X = np.repeat(x[None, :], len(x) + 1, axis=0)
         X[1:] += np.diag(h)
         key = x.tobytes()

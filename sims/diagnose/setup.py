@@ -27,7 +27,8 @@ class DiagnosisSetup:
     """A model's diagnosis: its knobs, its effects and its data, as the shared pipeline reads them."""
     strategy: str                 # a key of STRATEGIES
     baseline: dict                # calibrated knobs: name -> the strategy's prior / bound (nominal from the table)
-    candidates: dict              # effect -> {parameter: the strategy's start, bounds and scale}
+    candidates: dict              # candidate -> {parameter: the strategy's start, bounds and scale}; a candidate is
+                                  # a vocabulary effect, or "effect@site" for the same effect at another site
     read: Callable                # (path, spec) -> one measured file as the strategy uses it (the input adapter)
     split_single: Callable        # (that file, path) -> time [s] a lone file is split at: fit before, held out after
     warmup_s: float               # samples before this are neither fitted nor held out
@@ -44,6 +45,13 @@ class DiagnosisSetup:
     segments: Callable | None = None    # (file, ...) -> {segment name: sample mask}: where the error sits
     synthetic_test: dict | None = None  # declarations of the command-test generator of ``sims.diagnose.synth``
     synthesise: Callable | None = None  # or main(argv) of the model's own synthetic-run generator
+    sites: dict = field(default_factory=dict)  # candidate -> where it acts, in words (the verdict names it)
+    discovery_sites: dict = field(default_factory=dict)  # site -> what sims.diagnose.discover may correct there
+
+
+def vocabulary_effect(candidate: str) -> str:
+    """The effect-vocabulary word of a candidate ("coulomb_friction@spool" -> "coulomb_friction")."""
+    return candidate.split("@", 1)[0]
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """Synthetic "measured" tests with a hidden effect, an input of ``sims diagnose`` for any model with a diagnosis setup.
 
-``python -m sims.diagnose.synth [--model M] --seed S --out DIR`` (``--model`` as for ``sims diagnose``:
+``python -m sims.diagnose.synth [--model M] --seed S --out DIR [--effect E] [--set NAME=VALUE]`` (``--seed``,
+``--out``, ``--effect`` repeated in step: several cases in one call) (``--model`` as for ``sims diagnose``:
 default the model declared for unlabelled data). A model whose setup declares ``synthetic_test`` (a
 command-driven rig: sensors, effect ranges, the test pattern) gets the command-test generator below: it
 draws one case from the seed (which effect, its magnitude within the detectable range, the baseline knobs
@@ -50,7 +51,7 @@ def draw_case(spec, seed: int, effect: str | None = "random", fixed: dict | None
         overrides[name] = nominal * (1.0 + rng.uniform(-rig["baseline_spread"], rig["baseline_spread"]))
     if effect is not None:
         for name, (lo, hi) in rig["effect_ranges"][effect].items():
-            v = rng.uniform(lo, hi)
+            v = np.exp(rng.uniform(np.log(lo), np.log(hi))) if name in rig.get("log_uniform", ()) else rng.uniform(lo, hi)
             if name in rig["signed"] and rng.random() < 0.5:
                 v = -v
             overrides[name] = v
@@ -113,13 +114,17 @@ def main(argv=None) -> int:
             raise SystemExit(f"{spec.name}: its diagnosis setup declares no synthetic runs")
         return setup.synthesise(rest)
     ap = argparse.ArgumentParser(prog="python -m sims.diagnose.synth", description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, required=True)
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--effect", default="random", help="an effect name, 'none' for a clean case, or 'random'")
+    # Several cases in one call (--seed, --effect and --out repeated, in step): the tests' hidden-effect
+    # cases pay the interpreter and kernel start-up (2.5 s of the 5 s a case costs) once.
+    ap.add_argument("--seed", type=int, action="append", required=True, help="repeat for several cases")
+    ap.add_argument("--out", action="append", required=True, help="one folder per --seed")
+    ap.add_argument("--effect", action="append", default=None,
+                    help="an effect name, 'none' for a clean case, or 'random' (default); one, or one per --seed")
     ap.add_argument("--duration", type=float, default=None, help="repeat the test pattern up to this many seconds")
     ap.add_argument("--dt", type=float, default=TRUTH_DT_S, help="a fixed integration step of the truth [s] (default: error control)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                    help="a parameter value instead of the drawn one (repeat), e.g. the effect's magnitude")
+                    help="a parameter value instead of the drawn one (repeat), e.g. the effect's magnitude; "
+                         "applies to every case of the call")
     a = ap.parse_args(rest)
     fixed = {}
     for item in a.set:
@@ -139,7 +144,12 @@ def main(argv=None) -> int:
             pts += [(t + k * period, f) for t, f in base[1:]]
             k += 1
         pts = [p for p in pts if p[0] <= a.duration]
-    generate(a.seed, a.out, None if a.effect == "none" else a.effect, pts, model=spec.name, dt_s=a.dt, fixed=fixed)
+    effects = a.effect or ["random"]
+    if len(a.out) != len(a.seed) or len(effects) not in (1, len(a.seed)):
+        raise InputError(f"--seed, --out (and --effect, if more than one): give one per case; got {len(a.seed)} "
+                         f"seeds, {len(a.out)} folders, {len(effects)} effects")
+    for seed, out, effect in zip(a.seed, a.out, effects * len(a.seed) if len(effects) == 1 else effects):
+        generate(seed, out, None if effect == "none" else effect, pts, model=spec.name, dt_s=a.dt, fixed=fixed)
     return 0
 
 

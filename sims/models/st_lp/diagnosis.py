@@ -25,13 +25,17 @@ BASELINE = {
 # effect -> {parameter: {start, lo, hi, scale}}; lo/hi inside the parameter table's range.
 CANDIDATES = {
     "coulomb_friction": {"friction_coulomb_rod_n": dict(start=150.0, lo=0.0, hi=2e4, scale=300.0)},
+    "coulomb_friction@spool": {"friction_coulomb_spool_n": dict(start=1.0, lo=0.0, hi=500.0, scale=2.0)},
     "stiction": {"friction_breakaway_rod_n": dict(start=150.0, lo=150.0, hi=4e4, scale=300.0)},
     "spool_deadband": {"spool_overlap_m": dict(start=0.0, lo=0.0, hi=2e-3, scale=1e-4)},
     "internal_leakage": {"piston_leakage_m3_s_pa": dict(start=0.0, lo=0.0, hi=1e-8, scale=2e-11)},
+    "internal_leakage@spool": {"spool_clearance_conductance_m3_s_pa": dict(start=4e-12, lo=0.0, hi=1e-9, scale=1e-11)},
     "decalibration": {"ih_zero_offset_pa": dict(start=0.0, lo=-1e5, hi=1e5, scale=5e3),
                       "ih_span_factor": dict(start=1.0, lo=0.5, hi=1.5, scale=0.05),
                       "lvdt_offset_m": dict(start=0.0, lo=-0.01, hi=0.01, scale=5e-4)},
     "sensor_lag": {"lvdt_time_constant_s": dict(start=0.0, lo=0.0, hi=0.5, scale=0.01)},
+    # a first-order lag of the other signal path, the command's: the I/H converter slower than designed
+    "sensor_lag@ih_converter": {"ih_time_constant_s": dict(start=0.02, lo=0.002, hi=0.5, scale=0.01)},
     "transport_delay": {"command_delay_s": dict(start=0.0, lo=0.0, hi=0.5, scale=0.02)},
     "supply_pressure_drop": {"supply_drop_fraction": dict(start=0.0, lo=0.0, hi=0.9, scale=0.1),
                              "supply_line_resistance_pa_s_m3": dict(start=0.0, lo=0.0, hi=1e10, scale=1e8)},
@@ -41,7 +45,33 @@ CANDIDATES = {
     "air_entrainment": {"bulk_modulus_factor": dict(start=1.0, lo=0.05, hi=1.0, scale=0.1)},
 }
 # coulomb_friction raises sliding and break-away friction together (the stiction margin stays).
-TIES = {"coulomb_friction": {"friction_breakaway_rod_n": ("friction_coulomb_rod_n", 0.0)}}
+TIES = {"coulomb_friction": {"friction_breakaway_rod_n": ("friction_coulomb_rod_n", 0.0)},
+        "coulomb_friction@spool": {"friction_breakaway_spool_n": ("friction_coulomb_spool_n", 0.0)}}
+
+# Where each candidate acts (the verdict names the site with the effect). A candidate "effect@site" is the
+# same vocabulary effect at another site of this model.
+SITES = {
+    "coulomb_friction": "rod packing", "coulomb_friction@spool": "servo spool", "stiction": "rod packing",
+    "spool_deadband": "servo spool metering edges", "internal_leakage": "piston seal",
+    "internal_leakage@spool": "servo spool clearance", "decalibration": "I/H converter (zero, span) and LVDT (offset)",
+    "sensor_lag": "LVDT (position measurement)", "sensor_lag@ih_converter": "I/H converter (command path)",
+    "transport_delay": "command path", "supply_pressure_drop": "primary oil supply",
+    "steam_force": "valve guide", "spring_loss": "closing spring", "air_entrainment": "cylinder oil",
+}
+
+# Where --discover may write a correction term (sims.diagnose.discover): the sensor output equations, whose
+# correction is added to the simulated output (a force balance or a chamber's continuity would need a
+# correction input in the kernel, rhs.py).
+DISCOVERY_SITES = {
+    "LVDT output": {"channel": "position_m", "state": "position_m", "symbol": "y", "channel_unit": "m", "state_unit": "m",
+                    "sensor": "LVDT", "reading": "LVDT reading",
+                    "equation": "measured position = rod position y (through the LVDT's lag and offset) + correction",
+                    "features": ["offset", "gain", "rate", "square", "cube"], "offset_parameter": "lvdt_offset_m"},
+    "load pin output": {"channel": "force_n", "state": "force_n", "symbol": "F", "channel_unit": "N", "state_unit": "N",
+                        "sensor": "load pin", "reading": "load-pin reading",
+                        "equation": "measured force = rod force F + correction",
+                        "features": ["offset", "gain", "rate", "square"]},
+}
 
 # measured-data column -> model output
 CHANNELS = {"position_m": "lvdt_position_m", "force_n": "force_n", "p_sec_pa": "p_sec_pa",
@@ -66,21 +96,28 @@ SYNTHETIC_TEST = {
         "p_supply_pa": (500.0, 30.0),      # primary oil, 0-20 bar transmitter
     },
     "command_noise_ma": (0.0005, 0.0005),  # the recorded command: the sequencer's digital set point, 16-bit (0.003 % of span)
-    # Detectable range of each effect: parameter -> (low, high) drawn uniformly (a sign is drawn where stated).
+    # Range of each effect, from the smallest this rig detects to a large fault: parameter -> (low, high),
+    # drawn uniformly, or log-uniformly for the parameters in "log_uniform" (a sign is drawn where stated).
+    # Before issue 20 the ranges stopped a few times above the detectable floor (leakage 8e-11, lag 50 ms).
     "effect_ranges": {
-        "coulomb_friction": {"friction_coulomb_rod_n": (600.0, 1500.0)},
+        "coulomb_friction": {"friction_coulomb_rod_n": (600.0, 3000.0)},
+        "coulomb_friction@spool": {"friction_coulomb_spool_n": (3.0, 8.0)},
         "stiction": {"friction_breakaway_rod_n": (1200.0, 2200.0)},  # above ~2500 N the rod stick-slips (docs/diagnose)
-        "spool_deadband": {"spool_overlap_m": (1.0e-4, 3.0e-4)},
-        "internal_leakage": {"piston_leakage_m3_s_pa": (2.0e-11, 8.0e-11)},
+        "spool_deadband": {"spool_overlap_m": (1.0e-4, 6.0e-4)},
+        "internal_leakage": {"piston_leakage_m3_s_pa": (2.0e-11, 1.5e-9)},
+        "internal_leakage@spool": {"spool_clearance_conductance_m3_s_pa": (4.0e-11, 5.0e-10)},
         "decalibration": {"ih_zero_offset_pa": (0.05e5, 0.15e5), "ih_span_factor": (0.9, 1.1), "lvdt_offset_m": (-1e-3, 1e-3)},
-        "sensor_lag": {"lvdt_time_constant_s": (0.01, 0.05)},
-        "transport_delay": {"command_delay_s": (0.02, 0.08)},
+        "sensor_lag": {"lvdt_time_constant_s": (0.01, 0.2)},
+        "sensor_lag@ih_converter": {"ih_time_constant_s": (0.06, 0.3)},
+        "transport_delay": {"command_delay_s": (0.02, 0.3)},
         "supply_pressure_drop": {"supply_drop_fraction": (0.2, 0.4)},
-        "steam_force": {"steam_force_closed_n": (1500.0, 4000.0)},
+        "steam_force": {"steam_force_closed_n": (1500.0, 8000.0)},
         "spring_loss": {"closing_spring_rate_n_m": (0.5e4, 3.0e4), "closing_spring_preload_n": (800.0, 2000.0)},
         "air_entrainment": {"bulk_modulus_factor": (0.05, 0.07)},
     },
     "signed": {"ih_zero_offset_pa", "steam_force_closed_n"},
+    "log_uniform": {"friction_coulomb_rod_n", "spool_overlap_m", "piston_leakage_m3_s_pa", "spool_clearance_conductance_m3_s_pa",
+                    "lvdt_time_constant_s", "ih_time_constant_s", "command_delay_s", "steam_force_closed_n"},
     "baseline_spread": 0.03,  # baseline parameters drawn uniformly within +-3 % of their design value
     "test_points": test_points,
 }
@@ -97,4 +134,6 @@ SETUP = DiagnosisSetup(
     segments=command_tests.segment_labels,
     default_for_unlabelled=True,  # `sims diagnose` took st_lp before it served other models
     synthetic_test=SYNTHETIC_TEST,
+    sites=SITES,
+    discovery_sites=DISCOVERY_SITES,
 )
