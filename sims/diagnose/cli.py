@@ -5,6 +5,7 @@ model whose diagnosis setup is declared the one for unlabelled data (``sims.diag
 """
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -24,6 +25,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--out", default=None, metavar="DIR", help="write report.html, diagnosis.png, diagnosis.json (and override.yaml)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the text report")
     p.add_argument("--dt", type=float, default=None, help="a fixed integration step [s] (default: error control)")
+    p.add_argument("--discover", action=argparse.BooleanOptionalAction, default=None,
+                   help="fit sparse correction terms at the model's declared sites (default: after an 'unexplained' verdict)")
     p.set_defaults(func=cmd_diagnose)
 
 
@@ -40,8 +43,9 @@ def cmd_diagnose(args) -> int:
         check_out_dir(args.out)  # a file, or an unwritable place, is refused before the fit, not after it
     spec, _setup, strategy = resolve(args.model, args.data)
     log = (lambda msg: print(msg, file=sys.stderr)) if not args.json else None
+    options = {} if args.discover is None else {"discover": args.discover}
     result = diagnose(args.data, model=spec.name, holdout=args.holdout or [], dt_s=args.dt,
-                      keep_traces=args.out is not None, log=log)
+                      keep_traces=args.out is not None, log=log, **options)
     if args.out is not None:
         written = write(result, Path(args.out), strategy)
         if not args.json:
@@ -52,8 +56,6 @@ def cmd_diagnose(args) -> int:
 
 def main(argv=None) -> int:
     """Stand-alone entry (same behaviour as ``sims diagnose`` once registered)."""
-    import argparse
-
     class _Parser(argparse.ArgumentParser):
         def error(self, message: str):
             raise InputError(f"{self.prog}: {message}")
