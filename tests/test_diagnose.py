@@ -14,13 +14,17 @@ import yaml
 
 from sims.diagnose.cli import main as diagnose_main
 from sims.diagnose.core import diagnose
+from sims.diagnose.report import schema_structure
 from sims.models.st_lp.diagnosis import SYNTHETIC_TEST
 
 EFFECT_RANGES = SYNTHETIC_TEST["effect_ranges"]
+BEHAVIOUR = Path(__file__).parent / "data" / "behaviour"  # recorded --json objects (tests/behaviour_record.py)
 
 DT = None  # generator and diagnosis both under the kernel's error control (default tolerance)
 EFFECTS = sorted(EFFECT_RANGES)
-N_EFFECT_CASES = int(os.environ.get("DIAGNOSE_CASES", "33"))  # 3 per effect
+# 2 cases per candidate (effect at a site) by default, 28 diagnoses (33 before issue 20: the test kept its time);
+# DIAGNOSE_CASES=42 gives 3 each, the sweep docs/diagnosis.md reports (the first 28 cases are the same).
+N_EFFECT_CASES = int(os.environ.get("DIAGNOSE_CASES", str(2 * len(EFFECTS))))
 CLEAN_SEEDS = (9001, 9002, 9003)
 
 
@@ -34,15 +38,19 @@ def _generate(tmp: Path, seed: int, effect: str) -> Path:
 
 @pytest.fixture(scope="module")
 def cases(tmp_path_factory):
-    """Hidden-effect cases: which effect (cycled, so all eleven appear) is drawn by the generator from the seed's
-    random stream in the other process: seeds map to effects only through truth.json, read after the diagnosis."""
+    """Hidden-effect cases: which effect (cycled, so every effect and site appears) is drawn by the generator from the seed's
+    random stream in the other process: seeds map to effects only through truth.json, read after the diagnosis.
+    All cases come from one generator call (its start-up paid once: 2.5 s of the 5 s a case cost)."""
     tmp = tmp_path_factory.mktemp("diagnose")
+    seeds = [500 + i for i in range(N_EFFECT_CASES)]
+    args = [sys.executable, "-m", "sims.diagnose.synth"]
+    for i, seed in enumerate(seeds):
+        args += ["--seed", str(seed), "--effect", EFFECTS[i % len(EFFECTS)], "--out", str(tmp / f"case{seed}")]
+    subprocess.run(args, check=True, capture_output=True)
     rows = []
-    for i in range(N_EFFECT_CASES):
-        seed = 500 + i
-        case = _generate(tmp, seed, EFFECTS[i % len(EFFECTS)])
-        test_csv = case / "test.csv"
-        result = diagnose([str(test_csv)], dt_s=DT, keep_traces=False)
+    for seed in seeds:
+        case = tmp / f"case{seed}"
+        result = diagnose([str(case / "test.csv")], dt_s=DT, keep_traces=False)
         truth = json.loads((case / "truth.json").read_text())
         rows.append((truth, result))
     return rows
@@ -53,8 +61,9 @@ def cases(tmp_path_factory):
 # +-2 %, 1 at the truth), which no screen of affordable size finds. The decalibration cases were lost to
 # a false minimum the full fit started in (the Gauss-Newton step's linear prediction); see bic_scan.
 def test_hidden_effects_verdict_and_gain(cases):
-    right = [r["cause"] == t["effect"] for t, r in cases]
-    lines = [f"{t['effect']:22s} -> {r['cause']:22s} gain {r['gain_pct']:6.1f} %" for t, r in cases]
+    """Right means the effect and its site: the truth's candidate ("coulomb_friction@spool") is the verdict's."""
+    right = [r["candidate"] == t["effect"] for t, r in cases]
+    lines = [f"{t['effect']:24s} -> {r['candidate']:24s} ({r['site']}) gain {r['gain_pct']:6.1f} %" for t, r in cases]
     print("\n".join(lines))
     assert np.mean(right) >= 0.90, "\n".join(lines)
     for (t, r), ok in zip(cases, right):
@@ -67,7 +76,7 @@ def test_hidden_effects_parameters_recovered(cases):
     """The fitted effect parameters sit near the truth (within 4 sds from the Jacobian or 15 %)."""
     checked = 0
     for t, r in cases:
-        if r["cause"] != t["effect"] or t["effect"] in ("decalibration", "spring_loss", "supply_pressure_drop"):
+        if r["candidate"] != t["effect"] or t["effect"] in ("decalibration", "spring_loss", "supply_pressure_drop"):
             continue  # multi-parameter effects: the parameters trade off; the trace is what must match
         fitted = r["ranking"][0]
         for name, value in fitted["params"].items():
@@ -78,12 +87,49 @@ def test_hidden_effects_parameters_recovered(cases):
     assert checked >= 15
 
 
+@pytest.fixture(scope="module")
+def clean_cases(tmp_path_factory):
+    """The clean cases, from one generator call; a test that alters one copies it first (``_copy``)."""
+    tmp = tmp_path_factory.mktemp("clean")
+    args = [sys.executable, "-m", "sims.diagnose.synth", "--effect", "none"]
+    for seed in CLEAN_SEEDS:
+        args += ["--seed", str(seed), "--out", str(tmp / f"case{seed}")]
+    subprocess.run(args, check=True, capture_output=True)
+    return {seed: tmp / f"case{seed}" for seed in CLEAN_SEEDS}
+
+
+def _copy(case: Path, to: Path) -> Path:
+    import shutil
+    return Path(shutil.copytree(case, to))
+
+
 @pytest.mark.parametrize("seed", CLEAN_SEEDS)
-def test_clean_cases_are_none(tmp_path, seed):
-    case = _generate(tmp_path, seed, "none")
-    r = diagnose([str(case / "test.csv")], dt_s=DT, keep_traces=False)
+def test_clean_cases_are_none(clean_cases, seed):
+    r = diagnose([str(clean_cases[seed] / "test.csv")], dt_s=DT, keep_traces=False)
     assert r["cause"] == "none", r["checks"]
     assert r["gain_pct"] == 0.0
+    assert "discovery" not in r  # discovery runs after `unexplained` only (or with --discover)
+
+
+def test_discovery_writes_out_a_sensor_non_linearity(clean_cases, tmp_path):
+    """An effect outside the vocabulary, a quadratic LVDT non-linearity (+0.5 /m (y - 25 mm)^2, up to 0.1 mm):
+    no named effect explains it (`unexplained`), and discovery finds a term in the LVDT's output equation,
+    quadratic in the rod position, with the right sign and size, that removes at least half of the held-out
+    error above the noise."""
+    case = _copy(clean_cases[CLEAN_SEEDS[1]], tmp_path / "nonlinear")
+    frame = pd.read_csv(case / "test.csv")
+    frame["position_m"] += 0.5 * (frame["position_m"] - 0.025) ** 2
+    frame.to_csv(case / "test.csv", index=False, float_format="%.9g")
+    r = diagnose([str(case / "test.csv")], dt_s=DT, keep_traces=False)
+    assert r["cause"] == "unexplained", r["checks"]
+    terms = r["discovery"]["terms"]
+    lvdt = [t for t in terms if t["site"] == "LVDT output"]
+    assert lvdt, r["discovery"]["trail"]
+    square = [t for t in lvdt[0]["terms"] if t["feature"] == "square"]
+    assert square and square[0]["coefficient"] == pytest.approx(0.5, rel=0.2), lvdt[0]["expression"]
+    assert lvdt[0]["heldout"]["excess_removed"] >= 0.5
+    assert "non-linearity of the LVDT" in lvdt[0]["resembles"]
+    assert sum(len(t["terms"]) for t in terms) <= 3
 
 
 def test_cli_json_out_and_override(tmp_path, capsys):
@@ -95,6 +141,9 @@ def test_cli_json_out_and_override(tmp_path, capsys):
     assert {"cause", "ranking", "baseline", "extended", "gain_pct"} <= set(obj)
     assert obj["cause"] == "sensor_lag"
     assert {"effect", "score", "heldout_rmse", "params"} <= set(obj["ranking"][0])
+    # one schema for every model: the same key structure as the recorded eha diagnosis
+    eha = json.loads((BEHAVIOUR / "diagnosis_eha_synth_leakage.json").read_text())
+    assert schema_structure(obj) == schema_structure(eha)
     assert obj["extended"]["heldout_rmse"] < obj["baseline"]["heldout_rmse"]
     for f in ("report.html", "diagnosis.png", "diagnosis.json", "override.yaml"):
         assert (out / f).exists()
@@ -105,15 +154,18 @@ def test_cli_json_out_and_override(tmp_path, capsys):
     for name, value in over["parameters"].items():
         table.check_value(name, value, "override")
     assert "lvdt_time_constant_s" in over["parameters"]
-    # the text report names the verdict
-    rc = diagnose_main(["--data", str(case / "test.csv")])
-    assert rc == 0 and "verdict: sensor_lag" in capsys.readouterr().out
+    # the text report names the verdict and its site (rendered from the same result: a second diagnosis
+    # cost 15 s), and a file whose sidecar names its model needs no --model
+    from sims.diagnose import bic_scan
+    from sims.diagnose.core import default_model
+    assert "verdict: sensor_lag at the LVDT" in bic_scan.text(obj)
+    assert default_model([str(case / "test.csv")])[0] == "st_lp"
 
 
-def test_exact_channel_does_not_make_clean_data_unexplained(tmp_path):
+def test_exact_channel_does_not_make_clean_data_unexplained(clean_cases, tmp_path):
     """A digitally logged (noise-free) supply pressure with a 15 Pa model mismatch: its noise estimate alone is
     ~1e-3 Pa (the mismatch 25,000 noise sds); floored by 12 bits of its full scale (58 Pa) the case is clean."""
-    case = _generate(tmp_path, CLEAN_SEEDS[0], "none")
+    case = _copy(clean_cases[CLEAN_SEEDS[0]], tmp_path / "exact")
     truth = json.loads((case / "truth.json").read_text())
     frame = pd.read_csv(case / "test.csv")
     frame["p_supply_pa"] = truth["overrides"]["supply_pressure_pa"] - 15.0 * frame["position_m"] / 0.05
@@ -146,11 +198,48 @@ def test_noise_floor_of_a_coarse_channel(tmp_path):
     assert diagnose_main(["--data", str(f)]) == 2
 
 
+def test_json_schema_is_one_for_every_model():
+    """The recorded --json objects of an st_lp and an eha diagnosis (tests/behaviour_record.py) have the same
+    key structure under the common schema (sims.diagnose.report.SCHEMA, docs/diagnosis.md)."""
+    st_lp = json.loads((BEHAVIOUR / "diagnosis_st_lp_leakage.json").read_text())
+    eha = json.loads((BEHAVIOUR / "diagnosis_eha_synth_leakage.json").read_text())
+    assert schema_structure(st_lp) == schema_structure(eha)
+    assert st_lp["ranking"] and eha["ranking"]
+    with pytest.raises(ValueError, match="heldout_rmse"):
+        schema_structure({**st_lp, "baseline": {k: v for k, v in st_lp["baseline"].items() if k != "heldout_rmse"}})
+
+
+def test_screen_covers_each_parameters_whole_range():
+    """The screen's magnitude grid reaches both bounds of every effect parameter, log-spaced over decades."""
+    from sims.diagnose import bic_scan
+    from sims.diagnose.fit import Knob
+    from sims.models.st_lp.diagnosis import CANDIDATES
+    for effect, params in CANDIDATES.items():
+        for name, s in params.items():
+            knob = Knob(name, s["start"], s["scale"], (s["lo"] - s["start"]) / s["scale"], (s["hi"] - s["start"]) / s["scale"], False)
+            values = s["start"] + s["scale"] * bic_scan.magnitude_grid(knob)
+            assert values.max() == pytest.approx(s["hi"]) if s["hi"] > s["start"] else values.max() < s["start"], (effect, name)
+            assert values.min() == pytest.approx(s["lo"]) if s["lo"] < s["start"] else values.min() > s["start"], (effect, name)
+    leak = CANDIDATES["internal_leakage"]["piston_leakage_m3_s_pa"]
+    grid = bic_scan.magnitude_grid(Knob("leak", 0.0, leak["scale"], 0.0, leak["hi"] / leak["scale"], False))
+    assert np.all(np.diff(np.log(grid)) < np.log(2.5))  # at most x2.5 between neighbours over 2.7 decades
+
+
+def test_large_leakage_is_named(tmp_path):
+    """A piston leakage of 1.5e-9 m^3/(s Pa), 19x the top of the generator's detectable range (8e-11) and
+    beyond the 30 scale steps the screen looked before issue 20, is named and sized."""
+    out = tmp_path / "large"
+    subprocess.run([sys.executable, "-m", "sims.diagnose.synth", "--seed", "31", "--effect", "internal_leakage",
+                    "--set", "piston_leakage_m3_s_pa=1.5e-9", "--out", str(out)], check=True, capture_output=True)
+    r = diagnose([str(out / "test.csv")], dt_s=DT, keep_traces=False)
+    assert r["cause"] == "internal_leakage", r["checks"]
+    assert r["ranking"][0]["params"]["piston_leakage_m3_s_pa"] == pytest.approx(1.5e-9, rel=0.05)
+    assert r["gain_pct"] >= 90.0
+
+
 def test_two_files_last_held_out(tmp_path):
     a = _generate(tmp_path / "a", 801, "steam_force")
-    b = tmp_path / "b"
-    subprocess.run([sys.executable, "-m", "sims.diagnose.synth", "--seed", "801", "--effect", "steam_force",
-                    "--out", str(b)], check=True, capture_output=True)
+    b = _copy(a, tmp_path / "b")  # the same test run twice (the generator would give the same file)
     r = diagnose([str(a / "test.csv"), str(b / "test.csv")], dt_s=DT, keep_traces=False)
     assert r["split"][1]["fit_s"] is None and r["split"][0]["heldout_s"] is None
     assert r["cause"] == "steam_force"
