@@ -324,9 +324,12 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
     b_tr = None
     if (discover or (discover is None and verdict == "unexplained")) and setup.discovery_sites:
         from .discover import discover as discover_terms
-        b_tr = ev.traces(P[:, :1])
         named = {"effect": ranking[0]["effect"], "site": ranking[0]["site"], "heldout_rmse": ranking[0]["heldout_rmse"]}
-        result["discovery"] = discover_terms(tests, b_tr, setup.discovery_sites, named)
+        if ext:  # asked for after a named verdict: what the extended model still misses
+            on_top = ev.traces(ev.params(cand_knobs[verdict], fits[verdict].x[None, :], ties_all.get(verdict, {})))
+        else:
+            on_top = b_tr = ev.traces(P[:, :1])
+        result["discovery"] = discover_terms(tests, on_top, setup.discovery_sites, named)
     if keep_traces:
         Pt = np.column_stack([P[:, 0], ev.params(cand_knobs[verdict], fits[verdict].x[None, :], ties_all.get(verdict, {}))[:, 0]]
                              if ext else [P[:, 0], P[:, 0]])
