@@ -373,7 +373,8 @@ def text(result: dict) -> str:
                      f"slow error {r['structure']:7.2f} sd  {'fitted' if r['fitted'] else 'scan only'}  {ps}")
     ru = result["runner_up"]
     lines.append(f"   verdict: {result['cause']}" + (f" at the {result['site']}" if result.get("site") else "")
-                 + (f"; runner-up {ru['effect']}, {ru['score_gap']:.0f} score units behind"
+                 + (f"; runner-up {ru['effect']}" + (f" at the {ru['site']}" if ru.get("site") else "")
+                    + f", {ru['score_gap']:.0f} score units behind"
                                                      if "score_gap" in ru else f"; best candidate {ru['effect']}"))
     if e["effect"]:
         lines.append(f"4. extended model ({e['effect']}): " + ", ".join(
