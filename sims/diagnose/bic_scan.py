@@ -21,13 +21,19 @@ import numpy as np
 
 from ..parameters import InputError
 from .fit import FD_STEP, Evaluator, Knob, fit
+from .setup import vocabulary_effect
 from .stats import channel_stats
 
 SCORE_MARGIN = 50.0      # BIC units (ln-likelihood x 2): "very strong" evidence is > 10
 EXCESS_REMOVED = 0.5
 CLOSE_TO_WHITE = 1.0
-SCAN_STEPS = (1.0, 3.0, 10.0, 30.0)
-FULL_FITS = 4            # candidates fully fitted after the scan (the rest keep their scan score)
+SCREEN_POINTS_PER_DECADE = 3  # magnitude grid of the screen: about x2.2 between points where a range spans decades
+SCREEN_LINEAR_POINTS = 4      # a range within 10 scale steps of the start: this many evenly spaced points a side
+GN_STEP_LENGTHS = (1.0, 0.3, 0.1)  # fractions of each Gauss-Newton step that are simulated (a line search)
+FULL_FITS = 5            # candidates fully fitted after the screen (the rest keep their screen score): 4 left
+                         # air_entrainment out once the I/H lag joined the candidates (its screen point is coarse)
+REFIT_ABOVE_J = 2.0     # the best full fit, if it ends above twice the noise level, is tried again (below)
+MAX_RETRIES = 3         # at most this many fits again
 
 
 def _known_parameters(spec, tests) -> dict:
@@ -52,6 +58,29 @@ def _effect_knobs(setup, effect, baseline_knobs) -> list[Knob]:
     extra = [Knob(n, s["start"], s["scale"], (s["lo"] - s["start"]) / s["scale"], (s["hi"] - s["start"]) / s["scale"], False)
              for n, s in spec.items()]
     return keep + extra
+
+
+def magnitude_grid(knob: Knob) -> np.ndarray:
+    """Screen points of one effect knob (x, scale units from its "off" start) over its whole range [lo, hi].
+
+    Each side of the start that the range allows gets points from 1 scale step to the bound: log-spaced
+    (``SCREEN_POINTS_PER_DECADE``) where that side spans decades, else ``SCREEN_LINEAR_POINTS`` evenly
+    spaced. Before issue 20 the screen looked 1-30 scale steps from "off", and a leakage a few times the
+    top of the generator's range went unexplained.
+    """
+    points = []
+    for side in (knob.hi, knob.lo):
+        span = abs(side)
+        if span < 1.0:
+            if span > 0.0:
+                points += [side / 2, side]
+            continue
+        if span <= 10.0:
+            steps = np.linspace(span / SCREEN_LINEAR_POINTS, span, SCREEN_LINEAR_POINTS)
+        else:
+            steps = np.geomspace(1.0, span, int(np.ceil(SCREEN_POINTS_PER_DECADE * np.log10(span))) + 1)
+        points += list(np.sign(side) * steps)
+    return np.array(points)
 
 
 def _x_for(knobs, values: dict) -> np.ndarray:
@@ -91,9 +120,11 @@ def _heldout_summary(ev, tests, P, stroke, n_params, segments) -> list[dict]:
 
 
 def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, dt_s: float | None = None,
-        keep_traces: bool = True, log=None, full_fits: int = FULL_FITS) -> dict:
+        keep_traces: bool = True, log=None, full_fits: int = FULL_FITS, discover: bool | None = None) -> dict:
     """Diagnose measured tests (read and split by the pipeline); returns the report as a plain dict
-    (JSON-able apart from ``_traces``). ``mode`` and ``log`` are not used: the split is reported per file."""
+    (JSON-able apart from ``_traces``). ``mode`` and ``log`` are not used: the split is reported per file.
+    ``discover``: True runs ``sims.diagnose.discover`` after the verdict, False never, None (the default) when
+    the verdict is ``unexplained``."""
     t_start = time.perf_counter()
     for test in tests:
         test.set_parts(fit_parts, held_parts)
@@ -112,10 +143,10 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
     bfit = fit(ev, bknobs, {}, np.zeros(len(bknobs)))
     bvalues = bfit.values
 
-    # 3a. start-value scan of every candidate (one batched call), baseline at its optimum
-    # around the calibrated baseline and around the design values: a large effect pulls the calibration to
-    # its bounds, and a scan around that point alone missed coulomb_friction; one around the design values
-    # alone missed a large decalibration
+    # 3a. screen of every candidate (one batched call), baseline at its optimum: each effect parameter on a
+    # grid over its whole physical range (``magnitude_grid``), around the calibrated baseline and around the
+    # design values (a large effect pulls the calibration to its bounds, and a screen around that point alone
+    # missed coulomb_friction; one around the design values alone missed a large decalibration)
     cand_knobs, rows, owners = {}, [], []
     for effect in setup.candidates:
         knobs = _effect_knobs(setup, effect, bknobs)
@@ -124,25 +155,16 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
             for j, k in enumerate(knobs):
                 if k.prior:
                     continue
-                for s in SCAN_STEPS:
-                    for sign in (1.0, -1.0):
-                        x = x_base.copy()
-                        x[j] = x_base[j] + sign * s
-                        if k.lo <= x[j] <= k.hi:
-                            rows.append(x)
-                            owners.append(effect)
-    P_scan = np.column_stack([ev.params(cand_knobs[e], x[None, :], ties_all.get(e, {}))[:, 0] for e, x in zip(owners, rows)])
-    R = ev.residuals(P_scan, "fit")
-    costs = np.mean(R ** 2, axis=1)
-    scan = {}
-    for e, x, c in zip(owners, rows, costs):
-        if e not in scan or c < scan[e][1]:
-            scan[e] = (x, float(c))
+                for xj in magnitude_grid(k):
+                    x = x_base.copy()
+                    x[j] = xj
+                    rows.append(x)
+                    owners.append(effect)
     # a Gauss-Newton step from the calibrated baseline per candidate (a score test): all the finite differences
     # of all candidates' parameters in the same call; it sees effects whose parameters only act jointly
-    # (a decalibration: zero, span and LVDT offset together), which one-at-a-time scan steps miss
+    # (a decalibration: zero, span and LVDT offset together), which one-at-a-time screen points miss
     x_b = bfit.x
-    fd_rows, fd_cols = [np.zeros(0)], []
+    fd_cols = []
     seen = {}
     for effect, knobs in cand_knobs.items():
         xb = _x_for(knobs, bvalues)
@@ -158,22 +180,71 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
     R_fd = ev.residuals(np.column_stack([P0] + fd_cols), "fit")
     r0 = R_fd[0]
     cols = {name: (R_fd[1 + i] - r0) / seen[name][2] for i, name in enumerate(seen)}
+    # Since the stick state (issue 16) the model is far from linear in these parameters: the linear
+    # prediction of the step's cost was a promise the trajectory did not keep (a decalibration step
+    # predicted J ~ 1 and landed at 10^5, then its full fit started there). So each step is simulated,
+    # at GN_STEP_LENGTHS of its length (a line search in the same batched call), and ranked by its real cost.
+    # Also a step fitted to each measured channel alone (the full step at 1 only): the pilot pressure alone
+    # puts a decalibration's I/H zero where it is, where the whole residual, dominated by the LVDT, can put
+    # it on the wrong side of a ridge (the zero's sign wrong, the LVDT offset making up the position).
+    channel_rows = {col: np.concatenate([np.full(int(t.fit_mask.sum()), c == col) for t in tests if t.fit_mask.any()
+                                         for c in t.channels]) for col in {c for t in tests for c in t.channels}}
+    kinds = []
     for effect, knobs in cand_knobs.items():
         J = np.column_stack([cols[k.name] for k in knobs])
-        delta = np.linalg.lstsq(J, -r0, rcond=None)[0]
         xb = _x_for(knobs, bvalues)
-        x_gn = np.clip(xb + delta, [k.lo for k in knobs], [k.hi for k in knobs])
-        pred = float(np.mean((r0 + J @ (x_gn - xb)) ** 2))
-        if effect not in scan or pred < scan[effect][1]:
-            scan[effect] = (x_gn, pred)
+        lo_x, hi_x = [k.lo for k in knobs], [k.hi for k in knobs]
+        delta = np.linalg.lstsq(J, -r0, rcond=None)[0]
+        for alpha in GN_STEP_LENGTHS:
+            rows.append(np.clip(xb + alpha * delta, lo_x, hi_x))
+            owners.append(effect)
+            kinds.append("gauss-newton")
+        free = np.array([not k.prior for k in knobs])  # one channel cannot pin the baseline knobs: they stay
+        for col, sel in sorted(channel_rows.items()):
+            delta = np.zeros(len(knobs))
+            delta[free] = np.linalg.lstsq(J[sel][:, free], -r0[sel], rcond=None)[0]
+            if np.max(np.abs(delta)) < 0.5:
+                continue  # the channel does not see this effect
+            rows.append(np.clip(xb + delta, lo_x, hi_x))
+            owners.append(effect)
+            kinds.append(f"gauss-newton on {col}")
+    P_scan = np.column_stack([ev.params(cand_knobs[e], x[None, :], ties_all.get(e, {}))[:, 0] for e, x in zip(owners, rows)])
+    costs = np.mean(ev.residuals(P_scan, "fit") ** 2, axis=1)
+    kinds = ["grid"] * (len(rows) - len(kinds)) + kinds
+    starts = {e: {"baseline": (float(bfit.cost_fit), _x_for(k, bvalues))} for e, k in cand_knobs.items()}
+    for e, x, c, kind in zip(owners, rows, costs, kinds):
+        if kind not in starts[e] or c < starts[e][kind][0]:
+            starts[e][kind] = (float(c), x)
+    scan = {e: min(xs.values(), key=lambda cx: cx[0])[::-1] for e, xs in starts.items()}
     order = sorted(scan, key=lambda e: scan[e][1])
 
-    # 3b. full fits of the most promising candidates
+    # 3b. full fits of the most promising candidates from their best screen point. Since the stick state a
+    # fit can stop in a false minimum (a decalibration with the I/H zero's sign wrong and the LVDT offset
+    # making up the position, 38 noise sds of pressure error left): between it and the truth the position
+    # error rises to 56 noise sds (the servo spool's friction band shifts with the zero), a real ridge. So
+    # the best fit, if it ends above ``REFIT_ABOVE_J``, is fitted again from the single-channel Gauss-Newton
+    # steps (best first), then the best grid point and the calibrated baseline, at most ``MAX_RETRIES``
+    # times, until one ends below.
     fits = {}
     for effect in order[:full_fits]:
-        knobs = cand_knobs[effect]
-        x0 = scan[effect][0] if scan[effect][1] < bfit.cost_fit else _x_for(knobs, bvalues)
-        fits[effect] = fit(ev, knobs, ties_all.get(effect, {}), x0)
+        fits[effect] = fit(ev, cand_knobs[effect], ties_all.get(effect, {}), scan[effect][0])
+    if fits:
+        effect = min(fits, key=lambda e: fits[e].cost_fit)
+        ties = ties_all.get(effect, {})
+        tried = [scan[effect][0], fits[effect].x]
+        by_channel = sorted((cx for kind, cx in starts[effect].items() if kind.startswith("gauss-newton on")),
+                            key=lambda cx: cx[0])
+        retries = 0
+        for _cost, x0 in by_channel + [starts[effect][k] for k in ("grid", "baseline") if k in starts[effect]]:
+            if fits[effect].cost_fit <= REFIT_ABOVE_J or retries >= MAX_RETRIES:
+                break
+            if any(np.max(np.abs(x0 - x)) < 0.5 for x in tried):
+                continue
+            tried.append(x0)
+            retries += 1
+            again = fit(ev, cand_knobs[effect], ties, x0)
+            if again.cost_fit < fits[effect].cost_fit:
+                fits[effect] = again
 
     # 2./3c. held-out evaluation of the baseline, the fitted and the scanned candidates in one call
     sets = [("baseline", bknobs, bfit.x, {}, True)]
@@ -191,7 +262,8 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
         f = fits.get(effect)
         eff_names = list(setup.candidates[effect])
         vals = f.values if f else {k.name: float(k.start + k.unit * xi) for k, xi in zip(knobs, x)}
-        ranking.append({"effect": effect, "score": h["score"], "heldout_rmse": h["rmse"], "heldout_J": h["J"],
+        ranking.append({"effect": vocabulary_effect(effect), "site": setup.sites.get(effect), "candidate": effect,
+                        "score": h["score"], "heldout_rmse": h["rmse"], "heldout_J": h["J"],
                         "structure": h["structure"], "fitted": fitted,
                         "params": {n: vals[n] for n in eff_names},
                         "params_sd": {n: f.sd[n] for n in eff_names} if f else {},
@@ -205,23 +277,26 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
     checks = {"baseline_white": base_h["white"], "score_gain": base_h["score"] - best["score"],
               "excess_removed": removed, "best_structure": best["structure"]}
     if base_h["white"]:
-        cause = "none"
+        verdict = "none"
     elif (checks["score_gain"] >= SCORE_MARGIN and removed >= EXCESS_REMOVED and best["structure"] <= CLOSE_TO_WHITE):
-        cause = best["effect"]
+        verdict = best["candidate"]
     else:
-        cause = "unexplained"
-    runner = ranking[1] if cause not in ("none", "unexplained") else ranking[0]
-    if cause in ("none", "unexplained"):
-        runner_up = {"effect": ranking[0]["effect"], "score_gap_to_baseline": base_h["score"] - ranking[0]["score"]}
+        verdict = "unexplained"
+    named = verdict not in ("none", "unexplained")
+    cause = vocabulary_effect(verdict)
+    runner = ranking[1] if named else ranking[0]
+    if not named:
+        runner_up = {"effect": ranking[0]["effect"], "site": ranking[0]["site"],
+                     "score_gap_to_baseline": base_h["score"] - ranking[0]["score"]}
     else:
-        runner_up = {"effect": runner["effect"], "score_gap": runner["score"] - best["score"],
+        runner_up = {"effect": runner["effect"], "site": runner["site"], "score_gap": runner["score"] - best["score"],
                      "heldout_rmse": runner["heldout_rmse"]}
-    ext = best if cause not in ("none", "unexplained") else None
+    ext = best if named else None
     ext_values = dict(ext["_all"]) if ext else dict(bvalues)
     ext_h = ext["_h"] if ext else base_h
     gain = 100.0 * (1.0 - ext_h["rmse"] / base_h["rmse"]) if base_h["rmse"] > 0 else 0.0
     overrides = {n: float(v) for n, v in ext_values.items()}
-    for dep, (src, off) in (ties_all.get(cause, {}) if ext else {}).items():
+    for dep, (src, off) in (ties_all.get(verdict, {}) if ext else {}).items():
         overrides[dep] = float(overrides[src] + off)
 
     result = {
@@ -231,23 +306,34 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
                    "heldout_s": [float(t.time_s[t.heldout_mask][0]), float(t.time_s[t.heldout_mask][-1])] if t.heldout_mask.any() else None,
                    "noise_sd": t.sigma} for t in tests],
         "cause": cause,
+        "site": setup.sites.get(verdict) if named else None,   # where the named effect acts
+        "candidate": verdict,                                  # the setup's candidate (effect@site), or the cause
         "runner_up": runner_up,
         "checks": checks,
         "ranking": [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranking],
-        "baseline": {"heldout_rmse": base_h["rmse"], "heldout_J": base_h["J"], "score": base_h["score"],
+        "baseline": {"effect": None, "heldout_rmse": base_h["rmse"], "heldout_J": base_h["J"], "score": base_h["score"],
                      "params": bvalues, "params_sd": bfit.sd, "heldout": base_h["channels"]},
-        "extended": {"effect": cause if ext else None, "heldout_rmse": ext_h["rmse"], "heldout_J": ext_h["J"],
-                     "params": ext_values, "params_sd": fits[cause].sd if ext else bfit.sd,
+        "extended": {"effect": cause if ext else None, "site": setup.sites.get(verdict) if ext else None, "heldout_rmse": ext_h["rmse"], "heldout_J": ext_h["J"],
+                     "params": ext_values, "params_sd": fits[verdict].sd if ext else bfit.sd,
                      "heldout": ext_h["channels"]},
         "gain_pct": gain,
         "override": overrides,
         "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": ev.n_sim, "dt_s": ev.dt_s,
                    "solver": ev.solver.describe()},
     }
+    b_tr = None
+    if (discover or (discover is None and verdict == "unexplained")) and setup.discovery_sites:
+        from .discover import discover as discover_terms
+        named = {"effect": ranking[0]["effect"], "site": ranking[0]["site"], "heldout_rmse": ranking[0]["heldout_rmse"]}
+        if ext:  # asked for after a named verdict: what the extended model still misses
+            on_top = ev.traces(ev.params(cand_knobs[verdict], fits[verdict].x[None, :], ties_all.get(verdict, {})))
+        else:
+            on_top = b_tr = ev.traces(P[:, :1])
+        result["discovery"] = discover_terms(tests, on_top, setup.discovery_sites, named)
     if keep_traces:
-        Pt = np.column_stack([P[:, 0], ev.params(cand_knobs[cause], fits[cause].x[None, :], ties_all.get(cause, {}))[:, 0]]
+        Pt = np.column_stack([P[:, 0], ev.params(cand_knobs[verdict], fits[verdict].x[None, :], ties_all.get(verdict, {}))[:, 0]]
                              if ext else [P[:, 0], P[:, 0]])
-        b_tr = ev.traces(Pt[:, :1])
+        b_tr = b_tr or ev.traces(Pt[:, :1])
         e_tr = ev.traces(Pt[:, 1:2])
         result["_traces"] = [{"time_s": t.time_s, "command_ma": t.command_ma, "data": t.channels, "heldout": t.heldout_mask,
                               "baseline": b, "extended": e} for t, b, e in zip(tests, b_tr, e_tr)]
@@ -283,16 +369,27 @@ def text(result: dict) -> str:
                  f"{b['score']:.0f}):")
     for r in result["ranking"]:
         ps = ", ".join(f"{n} = {_fmt(v)}" + (f" +- {_fmt(r['params_sd'][n])}" if n in r["params_sd"] else "") for n, v in r["params"].items())
-        lines.append(f"   {r['effect']:22s} score {r['score']:10.0f}  position RMSE {r['heldout_rmse'] * 1e6:9.3g} um  "
+        lines.append(f"   {r['candidate']:30s} score {r['score']:10.0f}  position RMSE {r['heldout_rmse'] * 1e6:9.3g} um  "
                      f"slow error {r['structure']:7.2f} sd  {'fitted' if r['fitted'] else 'scan only'}  {ps}")
     ru = result["runner_up"]
-    lines.append(f"   verdict: {result['cause']}" + (f"; runner-up {ru['effect']}, {ru['score_gap']:.0f} score units behind"
+    lines.append(f"   verdict: {result['cause']}" + (f" at the {result['site']}" if result.get("site") else "")
+                 + (f"; runner-up {ru['effect']}" + (f" at the {ru['site']}" if ru.get("site") else "")
+                    + f", {ru['score_gap']:.0f} score units behind"
                                                      if "score_gap" in ru else f"; best candidate {ru['effect']}"))
     if e["effect"]:
         lines.append(f"4. extended model ({e['effect']}): " + ", ".join(
             f"{n} = {_fmt(result['ranking'][0]['params'][n])} +- {_fmt(result['ranking'][0]['params_sd'].get(n, float('nan')))}"
             for n in result["ranking"][0]["params"]))
     lines.append(f"   held-out position RMSE {b['heldout_rmse'] * 1e6:.3g} um -> {e['heldout_rmse'] * 1e6:.3g} um: gain {result['gain_pct']:.1f} %")
+    for term in (result.get("discovery") or {}).get("terms", []):
+        h = term["heldout"]
+        lines.append(f"5. discovered at the {term['site']} ({term['equation']}):")
+        lines.append(f"   {term['expression']}")
+        lines.append(f"   held-out {h['channel']} RMSE {h['rmse_before']:.4g} -> {h['rmse_after']:.4g} (gain {h['gain_pct']:.1f} %, "
+                     f"{100 * h['excess_removed']:.0f} % of the error above the noise); resembles {term['resembles']}; "
+                     f"campaign extension: {term['extension']['note']}")
+    if "discovery" in result and not result["discovery"]["terms"]:
+        lines.append("5. discovery: no correction term at the declared sites pays for itself on the held-out data")
     lines.append(f"   ({result['timing']['seconds']:.1f} s, {result['timing']['variant_simulations']} variant simulations, {result['timing']['solver']})")
     return "\n".join(lines)
 
