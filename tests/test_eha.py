@@ -212,3 +212,31 @@ def test_synthetic_hidden_effect_is_found(effect, tmp_path):
     assert r["cause"] == effect
     if effect != "none":
         assert r["gain_pct"] >= 50.0      # measured 92 / 70 / 99 %
+
+
+def test_discovery_finds_friction_rising_along_the_stroke(tmp_path):
+    """Outside the vocabulary: friction growing along the stroke (0 at the retracted end, 3 kN at mid-stroke;
+    synth.py's ``position_friction``), calibrated at 6 kN and held out at 9.5 kN. No named effect cuts the
+    held-out cost by the 10 % margin, so the verdict is ``unexplained``, and discovery (on by default after it)
+    writes the term in the rod force balance, on sgn(v) y/stroke, against the motion.
+
+    What the data can tell: the reader estimates each run's load from its ramp pressures (data.run_conditions),
+    so the friction's mean over the extension ramp is lumped into the load and only its growth along the
+    stroke is left to find: the coefficient is about half the hidden one (measured -2.9 kN against -6 kN),
+    and the held-out cost falls by 14.5 % (19 % of the cost above the noise), not the >= 50 % of the issue.
+    The generator writes the hidden effect through the same extension row, so this checks the choice of
+    equation, feature and sign among the library's six terms, not a shape outside the library."""
+    from sims.models.eha import synth
+    fit_file, held_file = tmp_path / "fit.csv", tmp_path / "held.csv"
+    synth.make_run(fit_file, "position_friction", 6000.0, 2000.0, seed=1)
+    synth.make_run(held_file, "position_friction", 9500.0, 5000.0, seed=2)
+    r = diagnose([str(fit_file)], model="eha", holdout=[str(held_file)], max_effects=1)
+    assert r["cause"] == "unexplained"
+    found = r["discovery"]["terms"]
+    assert [site["site"] for site in found] == ["rod force balance"]
+    first = found[0]["terms"][0]
+    assert first["parameter"] == "ext_rod_force_sign_position_n"
+    # against the motion, and between a quarter of the hidden -6 kN and all of it (the load estimate takes the rest)
+    assert -6000.0 * 1.1 <= first["coefficient"] <= -1500.0
+    assert r["discovery"]["heldout"]["gain_pct"] >= 10.0            # the adoption margin; measured 14.5 %
+    assert r["discovery"]["extension"]["parameters"] == {"ext_rod_force_sign_position_n": first["coefficient"]}

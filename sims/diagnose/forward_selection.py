@@ -106,6 +106,8 @@ class Problem:
         self.condition_windows = condition_windows or {}
         self.names = spec.table.names
         self.n_sim = 0
+        # what fit() may free besides the baseline: the named candidates and the discovery terms
+        self.candidates = {**self.setup.candidates, **discovery_terms(self.setup.discovery_sites, spec.table)}
 
     def conditions(self, run, values: dict) -> dict:
         window = self.condition_windows.get(run.key)
@@ -193,7 +195,7 @@ def _knobs(problem: Problem, effects: list[str]) -> list[tuple]:
     table = problem.spec.table
     out = [(n, "log", table.by_name[n].default, 1.0, -bound, bound) for n, bound in problem.setup.baseline.items()]
     for e in effects:
-        for n, (unit, lo, hi, _scan) in problem.setup.candidates[e].items():
+        for n, (unit, lo, hi, _scan) in problem.candidates[e].items():
             off = table.by_name[n].default
             out.append((n, "lin", off, unit, (lo - off) / unit, (hi - off) / unit))
     return out
@@ -262,7 +264,7 @@ def _scan_start(problem: Problem, parts, current: dict, effects: list[str]) -> d
     """Best scan value of each effect's parameter on top of ``current`` (one batched call): effect -> start values."""
     sets, owners = [], []
     for e in effects:
-        for n, (_u, _lo, _hi, scan) in problem.setup.candidates[e].items():
+        for n, (_u, _lo, _hi, scan) in problem.candidates[e].items():
             for v in scan:
                 sets.append({**current, n: v})
                 owners.append((e, n, v))
@@ -292,11 +294,31 @@ def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_
     noise = problem.noise_cost(held_parts)
     log(f"  baseline: fit cost {base['cost']:.2f}, held-out position RMSE {base_score['position_rmse_m'] * 1e3:.3f} mm, "
         f"pressure {base_score['pressure_rmse_pa'] / 1e5:.2f} bar, J {base_score['cost']:.2f} (noise alone: {noise:.2f})")
-    adopted, current, current_score = [], base, base_score
-    rounds = []
     explained = base_score["cost"] <= NONE_RATIO * noise
-    while not explained and len(adopted) < max_effects:
-        remaining = [e for e in problem.setup.candidates if e not in adopted]
+    adopted, current, current_score, rounds = grow(problem, fit_parts, held_parts, list(problem.setup.candidates), [], base,
+                                                   base_score, 0 if explained else max_effects, log)
+    return {"fit_parts": [p.label() for p in fit_parts], "heldout_parts": [p.label() for p in held_parts],
+            "baseline": {"values": base["values"], "sd": base["sd"], "at_bound": base["at_bound"], "heldout": base_score},
+            "extended": {"effects": adopted, "values": current["values"], "sd": current["sd"], "heldout": current_score},
+            "cause": "none" if explained else adopted[0] if adopted else "unexplained", "rounds": rounds,
+            "noise_cost": noise, "none_ratio": NONE_RATIO,
+            "gain_pct": 100.0 * (1.0 - current_score["cost"] / base_score["cost"]),
+            "position_gain_pct": 100.0 * (1.0 - current_score["position_rmse_m"] / base_score["position_rmse_m"])}
+
+
+def grow(problem: Problem, fit_parts, held_parts, pool: list[str], adopted: list[str], current: dict, current_score: dict,
+         max_new: int, log=print) -> tuple:
+    """Greedy forward selection from ``pool`` on top of ``adopted``: each round every remaining member is scanned
+    (batched), the best SCAN_FULL_FITS are fitted with the baseline and all adopted ones, all are scored on the
+    held-out parts by the mean scaled cost J, and the best is adopted if it lowers J by >= ADOPT_MARGIN; at most
+    ``max_new`` adopted. Returns (adopted, its fit, its held-out score, the rounds' rankings)."""
+    adopted = list(adopted)
+    n_start = len(adopted)
+    rounds = []
+    while len(adopted) - n_start < max_new:
+        remaining = [e for e in pool if e not in adopted]
+        if not remaining:
+            break
         scan = _scan_start(problem, fit_parts, current["values"], remaining)
         order = sorted(remaining, key=lambda e: scan[e][1])
         tried = {e: fit(problem, fit_parts, adopted + [e], start=scan[e][0]) for e in order[:SCAN_FULL_FITS]}
@@ -310,26 +332,100 @@ def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_
                             "heldout_position_rmse_m": sc["position_rmse_m"], "heldout_pressure_rmse_pa": sc["pressure_rmse_pa"],
                             "gain_pct": 100.0 * (1.0 - sc["cost"] / current_score["cost"]),
                             "position_gain_pct": 100.0 * (1.0 - sc["position_rmse_m"] / current_score["position_rmse_m"]),
-                            "params": {k: vals[k] for k in problem.setup.candidates[e]},
-                            "sd": {k: f["sd"][k] for k in problem.setup.candidates[e]} if f else {},
-                            "_fit": f, "_score": sc})
-        ranking.sort(key=lambda r: (not r["fitted"], r["heldout_cost"]))
+                            "params": {k: vals[k] for k in problem.candidates[e]},
+                            "sd": {k: f["sd"][k] for k in problem.candidates[e]} if f else {},
+                            "_fit": f, "_score": sc,
+                            # a set that fails numerically on a held-out part is flagged, ranked last, never adopted
+                            **({"numerics_failed": True} if sc["failed"] or not np.isfinite(sc["cost"]) else {})})
+        ranking.sort(key=lambda r: (not r["fitted"], r.get("numerics_failed", False), r["heldout_cost"]))
         for r in ranking:
             log(f"    + {r['effect']:<21s} held-out J {r['heldout_cost']:8.2f} ({r['gain_pct']:+.1f} %), position "
-                f"{r['heldout_position_rmse_m'] * 1e3:.3f} mm ({r['position_gain_pct']:+.1f} %)" + ("" if r["fitted"] else "  [scan only]"))
+                f"{r['heldout_position_rmse_m'] * 1e3:.3f} mm ({r['position_gain_pct']:+.1f} %)" + ("" if r["fitted"] else "  [scan only]")
+                + ("  [numerics failed on a held-out part]" if r.get("numerics_failed") else ""))
         best = ranking[0]
         rounds.append({"on_top_of": list(adopted), "ranking": [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranking]})
-        if not best["fitted"] or best["gain_pct"] < 100.0 * ADOPT_MARGIN:
+        if not best["fitted"] or best.get("numerics_failed") or not best["gain_pct"] >= 100.0 * ADOPT_MARGIN:
             break
         adopted.append(best["effect"])
         current, current_score = best["_fit"], best["_score"]
-    return {"fit_parts": [p.label() for p in fit_parts], "heldout_parts": [p.label() for p in held_parts],
-            "baseline": {"values": base["values"], "sd": base["sd"], "at_bound": base["at_bound"], "heldout": base_score},
-            "extended": {"effects": adopted, "values": current["values"], "sd": current["sd"], "heldout": current_score},
-            "cause": "none" if explained else adopted[0] if adopted else "unexplained", "rounds": rounds,
-            "noise_cost": noise, "none_ratio": NONE_RATIO,
-            "gain_pct": 100.0 * (1.0 - current_score["cost"] / base_score["cost"]),
-            "position_gain_pct": 100.0 * (1.0 - current_score["position_rmse_m"] / base_score["position_rmse_m"])}
+    return adopted, current, current_score, rounds
+
+
+# --- discovery: correction terms in the model's balance equations ---------------------------------------------------
+MAX_TERMS = 3  # at most three discovered terms in all (issue 20)
+
+
+def discovery_terms(sites: dict, table) -> dict:
+    """The discovery library as fit-able groups: "site:parameter" -> {parameter: (unit, lo, hi, scan values)}.
+
+    ``sites`` (the setup's ``discovery_sites``): site -> {"equation", "reading", "terms": {extension parameter:
+    {"symbol", "unit", "scan", "resembles"}}}; the bounds are the parameter table's range of each extension row.
+    """
+    out = {}
+    for site, decl in sites.items():
+        for name, term in decl["terms"].items():
+            row = table.by_name[name]
+            out[f"{site}:{name}"] = {name: (term["unit"], row.min, row.max, tuple(term["scan"]))}
+    return out
+
+
+def discover_terms(problem: Problem, fit_parts, held_parts, d: dict, black_box: dict, log=print) -> dict:
+    """Sparse correction terms in the balance equations the setup declares, on top of the named selection.
+
+    Forward selection (``grow``) over the library's terms, with the adoption rule of the named effects: a term
+    is kept only if it cuts the held-out cost J of the model it is added to by >= ADOPT_MARGIN; at most
+    MAX_TERMS. The coefficients are fitted together with the baseline knobs and the adopted named effects (the
+    correction enters the dynamics, so each fit simulates); their sds are the least-squares ones from the
+    Jacobian scaled by the residual variance, lower bounds because the residuals are not white.
+    """
+    sites = problem.setup.discovery_sites
+    pool = [k for k in problem.candidates if k not in problem.setup.candidates]
+    named_effects = list(d["extended"]["effects"])
+    named_fit = {"values": d["extended"]["values"], "sd": d["extended"]["sd"]}
+    named_score = d["extended"]["heldout"]
+    log(f"  discovery on top of [{', '.join(named_effects) or 'baseline'}]: {len(pool)} terms at {len(sites)} sites")
+    adopted, fit_, score, rounds = grow(problem, fit_parts, held_parts, pool, named_effects, named_fit, named_score,
+                                        MAX_TERMS, log)
+    kept = adopted[len(named_effects):]
+    by_site = {}
+    for key in kept:
+        site, name = key.split(":", 1)
+        term = sites[site]["terms"][name]
+        row = problem.spec.table.by_name[name]
+        value, sd = fit_["values"][name], fit_["sd"][name]
+        by_site.setdefault(site, []).append({
+            "parameter": name, "feature": term["symbol"], "coefficient": value, "sd": sd, "unit": row.unit,
+            "meaning": row.description, "resembles": term["resembles"](value)})
+    channels = [_rmse_key(ch) for ch in problem.channels]
+    before = {k: float(np.mean([v[k] for v in named_score["parts"].values()])) for k in channels}
+    after = {k: float(np.mean([v[k] for v in score["parts"].values()])) for k in channels}
+    found = []
+    for site, terms in by_site.items():
+        expression = f"extra {sites[site]['reading']} = " + " + ".join(
+            f"({t['coefficient']:.4g} +- {t['sd']:.2g} {t['unit']}) {t['feature']}" for t in terms)
+        found.append({"site": site, "equation": sites[site]["equation"], "terms": terms, "expression": expression,
+                      "resembles": "; ".join(t["resembles"] for t in terms)})
+    pos_after = score["position_rmse_m"]
+    return {
+        "terms": found,
+        "max_terms": MAX_TERMS,
+        "on_top_of": named_effects,
+        "rounds": rounds,
+        "params": {k: fit_["values"][k] for k in fit_["values"]},
+        "heldout": {"cost_before": named_score["cost"], "cost_after": score["cost"],
+                    "gain_pct": 100.0 * (1.0 - score["cost"] / named_score["cost"]),
+                    "rmse_before": before, "rmse_after": after,
+                    "gain_pct_by_channel": {k: 100.0 * (1.0 - after[k] / before[k]) if before[k] > 0 else 0.0 for k in channels},
+                    "excess_removed": ((named_score["cost"] - score["cost"]) / (named_score["cost"] - d["noise_cost"])
+                                       if named_score["cost"] > d["noise_cost"] else 0.0)},
+        "best_named": {"effects": named_effects, "heldout_position_rmse_m": named_score["position_rmse_m"],
+                       "heldout_cost": named_score["cost"]},
+        "black_box": {"heldout_position_rmse_m": black_box["heldout_position_rmse_m"],
+                      "position_vs_black_box_pct": 100.0 * (pos_after / black_box["heldout_position_rmse_m"] - 1.0)},
+        "extension": {"usable": bool(kept), "parameters": {k.split(":", 1)[1]: fit_["values"][k.split(":", 1)[1]] for k in kept},
+                      "note": "extension rows of the parameter table: an override on top of the calibrated model"},
+        "_fit": fit_,
+    }
 
 
 def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], mode: str, dt_s: float | None = None,
@@ -337,8 +433,8 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
     """The whole strategy on measured runs (read and split by the pipeline); returns a JSON-able dict (plus
     ``_traces`` for the plots). ``dt_s`` is refused by the pipeline (the setup's fixed step); the traces are
     always kept (the figure needs them)."""
-    if discover:
-        raise InputError(f"--discover: not available for the {spec.name} diagnosis (forward_selection) yet")
+    if discover and not setup.discovery_sites:
+        raise InputError(f"--discover: the {spec.name} diagnosis declares no discovery sites")
     t_start = time.perf_counter()
     log = log or (lambda *_a, **_k: None)
     dt = setup.fixed_dt_s
@@ -360,12 +456,16 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
 
     d = select(problem, fit_parts, held_parts, max_effects, log=log)
     base_v, ext_v = d["baseline"]["values"], d["extended"]["values"]
+    found = None
+    if (discover or (discover is None and d["cause"] == "unexplained")) and setup.discovery_sites:
+        found = discover_terms(problem, fit_parts, held_parts, d, bb, log=log)
 
     # 3. residuals per segment of the held-out part, before and after
     position = setup.channels["position_m"]
     traces, seg_table = [], {}
+    sets = [base_v, ext_v] + ([found["_fit"]["values"]] if found else [])
     for run in runs:
-        sim = problem.simulate(run.key, [base_v, ext_v], every=1)
+        sim = problem.simulate(run.key, sets, every=1)
         t = sim["time_s"]
         meas = problem.measured(run.key, t)
         ybb = np.interp(t, run.time_s, black_box_response(run, bb["time_constant_s"], bb["delay_s"]))
@@ -395,7 +495,8 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         traces.append({"run": run.key, "time_s": t, "reference_m": np.interp(t, run.time_s, run.reference_m),
                        "measured": meas, "black_box": ybb, "held": held, "fit": fitm, "position_output": position,
                        "baseline": {k: sim[k][0] for k in setup.channels.values()},
-                       "extended": {k: sim[k][1] for k in setup.channels.values()}})
+                       "extended": {k: sim[k][1] for k in setup.channels.values()},
+                       **({"discovered": {k: sim[k][2] for k in setup.channels.values()}} if found else {})})
     by_segment = {which: {name: {"position_rmse_m": float(np.sqrt(r["position_sq"] / r["n"])),
                                  "position_mean_m": r["position_mean"] / r["n"],
                                  "p1_rmse_pa": float(np.sqrt(r["p1_sq"] / r["n"])), "p2_rmse_pa": float(np.sqrt(r["p2_sq"] / r["n"])),
@@ -429,6 +530,7 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         "beats_black_box": bool(pos_e < bb["heldout_position_rmse_m"]),
         "position_vs_black_box_pct": 100.0 * (pos_e / bb["heldout_position_rmse_m"] - 1.0),
         "baseline_position_vs_black_box_pct": 100.0 * (pos_b / bb["heldout_position_rmse_m"] - 1.0),
+        **({"discovery": {k: v for k, v in found.items() if not k.startswith("_")}} if found else {}),
         "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": problem.n_sim, "dt_s": dt},
         "_traces": traces,
     }
@@ -495,6 +597,25 @@ def text(result: dict) -> str:
     L.append(f"5. against the bar: the extended model {verdict} the black box on held-out position "
              f"({he['position_rmse_m'] * mm:.3f} vs {bb['heldout_position_rmse_m'] * mm:.3f} mm, {result['position_vs_black_box_pct']:+.1f} %) "
              "and predicts both chamber pressures")
+    disc = result.get("discovery")
+    if disc is not None:
+        hd = disc["heldout"]
+        if not disc["terms"]:
+            L.append(f"6. discovery: no correction term at the declared sites cuts the held-out cost J by >= "
+                     f"{result['adopt_margin_pct']:.0f} % (on top of [{', '.join(disc['on_top_of']) or 'baseline'}])")
+        for site in disc["terms"]:
+            L.append(f"6. discovered in the {site['site']} ({site['equation']}):")
+            L.append(f"   {site['expression']}")
+            L.append(f"   resembles: {site['resembles']}")
+        if disc["terms"]:
+            ch = ", ".join(f"{k} {hd['rmse_before'][k] * (1e3 if k.endswith('_m') else 1e-5):.3f} -> "
+                           f"{hd['rmse_after'][k] * (1e3 if k.endswith('_m') else 1e-5):.3f} {'mm' if k.endswith('_m') else 'bar'} "
+                           f"({hd['gain_pct_by_channel'][k]:+.1f} %)" for k in hd["rmse_before"])
+            L.append(f"   held out, against the best named model [{', '.join(disc['on_top_of']) or 'baseline'}]: J "
+                     f"{hd['cost_before']:.2f} -> {hd['cost_after']:.2f} ({hd['gain_pct']:.1f} %, "
+                     f"{100 * hd['excess_removed']:.0f} % of the cost above the noise); {ch}")
+            L.append(f"   against the black box: position {disc['black_box']['position_vs_black_box_pct']:+.1f} %")
+            L.append("   as a campaign extension: " + ", ".join(f"{k}: {v:.4g}" for k, v in disc["extension"]["parameters"].items()))
     tm = result["timing"]
     L.append(f"   ({tm['seconds']:.0f} s, {tm['variant_simulations']} variant simulations at dt {tm['dt_s'] * 1e3:g} ms)")
     return "\n".join(L)

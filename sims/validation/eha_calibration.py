@@ -1,6 +1,8 @@
 """The EHA calibration runs on the shared bench data: every fit of ``sims diagnose --model eha`` on the three runs.
 
 ``python -m sims.validation.eha_calibration [--data-dir ../shared/data/eha] [--out sims/models/eha/calibrated.json]``
+``python -m sims.validation.eha_calibration --discover --out docs/eha/discovery.json``: the same fits, then the
+discovery of correction terms on top of each (``forward_selection.discover_terms``; docs/models/eha.md).
 
 For each of the shared runs (and one pair) fitted in turn, the others held out: the black box (the bar),
 the calibrated baseline and the greedy forward selection of candidate effects of the shared pipeline
@@ -52,6 +54,7 @@ def main(argv=None) -> int:
     ap.add_argument("--fit-runs", default=",".join(RUN_NAMES) + ",eha_1_4+eha_5_2",
                     help="comma-separated fit runs, each fitted in turn (a+b: fitted together); the others are held out")
     ap.add_argument("--max-effects", type=int, default=3)
+    ap.add_argument("--discover", action="store_true", help="then discovery on top of each fit (correction terms)")
     args = ap.parse_args(argv)
     t0 = time.time()
     out = {"conditions": {}, "black_box": {}, "diagnoses": {}}
@@ -70,6 +73,16 @@ def main(argv=None) -> int:
               + ", ".join(f"{n} {v * 1e3:.3f} mm" for n, v in bb["heldout_rmse_m"].items()))
         d = fs.select(problem, fit_parts, held_parts, args.max_effects)
         d["controller"] = problem.controller
+        if args.discover:
+            found = fs.discover_terms(problem, fit_parts, held_parts, d, {"heldout_position_rmse_m": float(
+                sum(bb["heldout_rmse_m"].values()) / len(bb["heldout_rmse_m"]))})
+            found.pop("_fit")
+            d["discovery"] = found
+            h = found["heldout"]
+            print(f"  discovery: {'; '.join(t['expression'] for t in found['terms']) or 'no term pays'}; held-out J "
+                  f"{h['cost_before']:.2f} -> {h['cost_after']:.2f} ({h['gain_pct']:.1f} %), position "
+                  f"{h['rmse_before']['position_rmse_m'] * 1e3:.3f} -> {h['rmse_after']['position_rmse_m'] * 1e3:.3f} mm, "
+                  f"black box {found['black_box']['heldout_position_rmse_m'] * 1e3:.3f} mm")
         out["diagnoses"][fit_run] = d
         print(f"  verdict {d['cause']}, extended {d['extended']['effects']}: held-out position "
               + ", ".join(f"{k} {v['position_rmse_m'] * 1e3:.3f} mm" for k, v in d["extended"]["heldout"]["parts"].items())

@@ -66,6 +66,50 @@ WHAT = {
 }
 ADDED_EFFECTS = ("load_circuit_air", "load_circuit_leakage")
 
+# Where --discover may write a correction term (sims.diagnose.forward_selection.discover): the rod force balance
+# and the chambers' continuity, through the parameter table's discovery-extension rows (0 in the physical
+# model; rhs.py adds them). Each term: the feature's symbol, the fit's unit step, the scan values the fit may
+# start from (both signs: the shape is what discovery must find), and the nearest vocabulary effect by sign.
+DISCOVERY_SITES = {
+    "rod force balance": {
+        "equation": "m y'' = p1 A1 - p2 A2 - friction - load + stops + extra rod force",
+        "reading": "rod force (+ in extension)",
+        "terms": {
+            "ext_rod_force_sign_n": {
+                "symbol": "sgn(v)", "unit": 200.0, "scan": (-5000.0, -1500.0, -500.0, 500.0, 1500.0),
+                "resembles": lambda c: ("coulomb_friction (a constant force against the motion)" if c < 0
+                                        else "a constant force along the motion (no vocabulary effect)")},
+            "ext_rod_force_sign_position_n": {
+                "symbol": "sgn(v) y/stroke", "unit": 200.0, "scan": (-8000.0, -3000.0, -1000.0, 1000.0, 3000.0),
+                "resembles": lambda c: ("friction rising along the stroke (position-dependent friction, not in the "
+                                        "vocabulary)" if c < 0 else "friction falling along the stroke (not in the vocabulary)")},
+            "ext_rod_force_velocity_squared_n_s2_m2": {
+                "symbol": "v|v|", "unit": 5e5, "scan": (-2e7, -5e6, -1e6, 1e6, 5e6),
+                "resembles": lambda c: ("quadratic damping (not in the vocabulary; nearest: viscous friction)" if c < 0
+                                        else "a force growing with speed along the motion (no vocabulary effect)")},
+            "ext_rod_force_position_n": {
+                "symbol": "y/stroke", "unit": 200.0, "scan": (-5000.0, -1500.0, -500.0, 500.0, 1500.0, 5000.0),
+                "resembles": lambda c: ("a spring or a load growing along the stroke (not in the vocabulary)" if c < 0
+                                        else "a force pushing out, growing along the stroke (not in the vocabulary)")},
+            "ext_rod_force_pressure_m2": {
+                "symbol": "(p1 - p2)", "unit": 2e-5, "scan": (-1e-4, -2e-5, 2e-5, 1e-4),
+                "resembles": lambda c: ("a pressure-dependent force against extension: seal friction growing with the "
+                                        "pressure, or a smaller effective cap area (not in the vocabulary)" if c < 0
+                                        else "a larger effective cap area than the table's (not in the vocabulary)")},
+        },
+    },
+    "chamber continuity": {
+        "equation": "V1/beta p1' = q1 - A1 v - extra flow;  V2/beta p2' = q2 + A2 v + extra flow",
+        "reading": "flow from chamber 1 to 2",
+        "terms": {
+            "ext_cross_flow_sqrt_m3_s_pa05": {
+                "symbol": "sgn(p1 - p2) sqrt|p1 - p2|", "unit": 1e-10, "scan": (-5e-10, 1e-10, 5e-10, 2e-9),
+                "resembles": lambda c: ("internal_leakage through an orifice (turbulent law, where the vocabulary's is "
+                                        "laminar)" if c > 0 else "a flow against the pressure difference (no physical reading)")},
+        },
+    },
+}
+
 
 def read(path: str, _spec) -> Run:
     return read_run(path)
@@ -142,4 +186,5 @@ SETUP = DiagnosisSetup(
     conditions=conditions,
     segments=segments,
     synthesise=synthesise,
+    discovery_sites=DISCOVERY_SITES,
 )

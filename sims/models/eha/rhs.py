@@ -171,6 +171,16 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     f_p2 = stiff2 * (q2 + area_b * v) + cav2
     j_p1 = -stiff1 * (c_int + c_pis + c_ext + g1) + dcav1
     j_p2 = -stiff2 * (c_int + c_pis + c_ext + g2) + dcav2
+    # discovery extension (0 in the physical model): an extra flow from chamber 1 to 2, theta sgn(dp) sqrt|dp|
+    # [m^3/s] (Merritt eq. 2-54 with its laminar transition). Added only when present, so that the physical
+    # model's arithmetic stays bit for bit what it was.
+    k_x = p(IX.ext_cross_flow_sqrt_m3_s_pa05)
+    if k_x != 0.0:
+        q_x, dq_x = orifice_flow(k_x, p1 - p2, p(IX.load_leakage_transition_pa))
+        f_p1 -= stiff1 * q_x
+        f_p2 += stiff2 * q_x
+        j_p1 -= stiff1 * abs(dq_x)
+        j_p2 -= stiff2 * abs(dq_x)
 
     # --- rod: m y'' = p1 A1 - p2 A2 - friction - load + stops ----------------------------------------------
     coulomb = p(IX.friction_coulomb_n) + s_cf * p(IX.contamination_friction_force_n)
@@ -180,6 +190,19 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     inv_m = d(DX.inv_mass)
     f_v = (pressure_force(p1, p2, area_a, area_b) - fr - f_load + stop) * inv_m
     j_v = (dstop - dfr) * inv_m
+    # discovery extensions (0 in the physical model): an extra rod force [N], + in extension,
+    # theta_1 sgn(v) + theta_2 sgn(v) y/stroke + theta_3 v|v| + theta_4 y/stroke + theta_5 (p1 - p2)
+    # (sgn smoothed as the friction's; theta_5 enters the (v, p1, p2) couplings of the Jacobian)
+    e_sign = p(IX.ext_rod_force_sign_n)
+    e_sign_y = p(IX.ext_rod_force_sign_position_n)
+    e_v2 = p(IX.ext_rod_force_velocity_squared_n_s2_m2)
+    e_y = p(IX.ext_rod_force_position_n)
+    e_dp = p(IX.ext_rod_force_pressure_m2)
+    if (e_sign != 0.0) | (e_sign_y != 0.0) | (e_v2 != 0.0) | (e_y != 0.0) | (e_dp != 0.0):
+        sg, dsg = smooth_sign(v * d(DX.inv_smoothing))
+        frac = y / stroke
+        f_v += (sg * (e_sign + e_sign_y * frac) + e_v2 * v * abs(v) + e_y * frac + e_dp * (p1 - p2)) * inv_m
+        j_v += ((e_sign + e_sign_y * frac) * dsg * d(DX.inv_smoothing) + 2.0 * e_v2 * abs(v)) * inv_m
 
     # --- load circuit: trapped-oil spring between the relief limits -------------------------------------
     # dF/dt = k(F) (v - q_leak / A_L): the chamber of the loading cylinder that the motion compresses,
@@ -206,7 +229,7 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
 
     f = (f_n, f_p1, f_p2, v, f_v, f_f)
     j = (-inv_tau, min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0), j_f)
-    c = (-stiff1 * area_a, stiff2 * area_b, area_a * inv_m, -area_b * inv_m)
+    c = (-stiff1 * area_a, stiff2 * area_b, (area_a + e_dp) * inv_m, -(area_b + e_dp) * inv_m)
     return f, j, c
 
 

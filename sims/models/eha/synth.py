@@ -41,7 +41,12 @@ TRUTH_BASELINE = {"motor_speed_per_cmd_rad_s": 0.105, "motor_time_constant_s": 0
 EFFECTS = {"load_circuit_leakage": {"load_leakage_flow_gain": 3e-10},
            "load_circuit_air": {"load_gas_volume_m3": 3e-6},
            "spool_deadband": {"motor_deadband_cmd": 150.0},
-           "none": {}}
+           "none": {},
+           # outside the vocabulary (for --discover): friction growing along the stroke, 0 at the retracted
+           # end and 3 kN at mid-stroke, written through the discovery-extension row of the same shape, so it
+           # checks that discovery picks the right equation, feature and sign, not a shape outside its library
+           "position_friction": {"ext_rod_force_sign_position_n": -6000.0}}
+OUT_OF_VOCABULARY = ("position_friction",)
 
 
 def reference() -> tuple[np.ndarray, np.ndarray]:
