@@ -31,6 +31,7 @@ from ...components.lever import lever_reflected_mass, lever_reflected_weight
 from ...components.orifice import orifice_flow, orifice_flow_gain
 from ...components.shutters import full_opening_spacing, guide_steam_force, steam_flow_fraction
 from ...components.spool_valve import flow_force_gain, four_way_valve_flow_force, four_way_valve_flows
+from ...components.smooth import smooth_sign
 from ...components.spring import spring_pack_force
 from ...faults import fault_rows, fill_inverse_ramps, inverse_ramp_names, level_at
 from ...parameters import model_table, row_index
@@ -49,6 +50,7 @@ DERIVED_NAMES = (
 ) + inverse_ramp_names(FAULT_FAMILIES) + (
     "inv_mass", "inv_spool_mass", "inv_ih_tau", "inv_lvdt_tau", "inv_stribeck_v", "inv_loading_v", "inv_spring_engagement", "inv_shutter_span",
     "shutter_spacing_full_m", "shutter_seat_area_m2", "inv_shutter_pickup", "flow_force_gain",
+    "inv_stroke", "inv_discovery_sign_v", "inv_discovery_spool_sign_v",
 )
 N_DERIVED = len(DERIVED_NAMES)
 DX = row_index("derived", DERIVED_NAMES)  # derived rows by name: DX.inv_mass, ...
@@ -99,6 +101,9 @@ def derive(blk, lane, stride):
     blk[base + DX.flow_force_gain * stride] = p(IX.flow_force_switch) * flow_force_gain(
         p(IX.orifice_discharge_coefficient), p(IX.flow_force_velocity_coefficient), p(IX.spool_port_width_m),
         p(IX.flow_force_jet_angle_deg))
+    blk[base + DX.inv_stroke * stride] = 1.0 / p(IX.stroke_m)
+    blk[base + DX.inv_discovery_sign_v * stride] = 1.0 / p(IX.discovery_sign_velocity_m_s)
+    blk[base + DX.inv_discovery_spool_sign_v * stride] = 1.0 / p(IX.discovery_spool_sign_velocity_m_s)
 
 
 @jit
@@ -223,12 +228,20 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     # Steady flow force of the metering jets (Merritt sec. 5.4), a centring spring of ~0.43 w dp per edge.
     f_flow_spool, _dflow = four_way_valve_flow_force(xs, p_supply, p_tank, p1, p2, d(DX.flow_force_gain),
                                                      p(IX.spool_overlap_m), p(IX.spool_max_opening_m))
+    # Discovery extension (sims diagnose --discover; parameters.csv "discovery extensions"): an extra force on
+    # the spool [N], + = opening, a sparse correction of seed 000 eq. 1; exactly 0 with its parameters at 0.
+    sgn_vs, dsgn_vs = smooth_sign(vs * d(DX.inv_discovery_spool_sign_v))
+    f_extra_spool = (p(IX.extra_spool_force_sgn_v_n) * sgn_vs + p(IX.extra_spool_force_v_n_s_m) * vs
+                     + p(IX.extra_spool_force_x_n_m) * xs)
+    df_extra_spool_dv = (p(IX.extra_spool_force_sgn_v_n) * dsgn_vs * d(DX.inv_discovery_spool_sign_v)
+                         + p(IX.extra_spool_force_v_n_s_m))
     inv_ms = d(DX.inv_spool_mass)
     jam_rate = 1.0e3  # 1/s: a jammed spool's velocity decays in ~1 ms and its position is frozen
     free = 1.0 - jammed
     f_xs = vs * free
-    f_vs = free * (p_sec * p(IX.spool_pilot_area_m2) - f_spring_spool - fr_spool + f_stop_spool + f_flow_spool) * inv_ms - jammed * jam_rate * vs
-    j_vs = free * (dstop_spool - dfv_spool) * inv_ms - jammed * jam_rate
+    f_vs = free * (p_sec * p(IX.spool_pilot_area_m2) - f_spring_spool - fr_spool + f_stop_spool + f_flow_spool
+                   + f_extra_spool) * inv_ms - jammed * jam_rate * vs
+    j_vs = free * (dstop_spool - dfv_spool + df_extra_spool_dv) * inv_ms - jammed * jam_rate
     f_zs = rate_zs
 
     # --- 4-way valve on the primary header ------------------------------------------------------
@@ -268,21 +281,45 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     inv_v1v2 = 1.0 / (v1 * v2)
     stiff1 = chamber_pressure_rate(beta1 * factor, 1.0, v2 * inv_v1v2)
     stiff2 = chamber_pressure_rate(beta2 * factor, 1.0, v1 * inv_v1v2)
-    inflow1 = q_a - q_dump - q_leak - area_cap * v
-    inflow2 = q_b + q_leak + area_rod * v
+    # Discovery extension: an extra inflow into each chamber [m^3/s], in its own pressure minus the other's
+    # (dp, the orifice law's signed sqrt|dp| with its laminar transition, and y / stroke times that); exactly
+    # 0 with its parameters at 0. sgn(p2 - p1) sqrt|p2 - p1| = -(that of p1 - p2): the law is odd.
+    xi = y * d(DX.inv_stroke)
+    dp12 = p1 - p2
+    sq12, dsq12 = orifice_flow(1.0, dp12, transition)
+    k_cap_sq = p(IX.extra_cap_flow_sqrt_dp_m3_s_pa05) + p(IX.extra_cap_flow_x_sqrt_dp_m3_s_pa05) * xi
+    k_rod_sq = p(IX.extra_rod_flow_sqrt_dp_m3_s_pa05) + p(IX.extra_rod_flow_x_sqrt_dp_m3_s_pa05) * xi
+    q_extra1 = p(IX.extra_cap_flow_dp_m3_s_pa) * dp12 + k_cap_sq * sq12
+    q_extra2 = -p(IX.extra_rod_flow_dp_m3_s_pa) * dp12 - k_rod_sq * sq12
+    dq_extra1 = p(IX.extra_cap_flow_dp_m3_s_pa) + k_cap_sq * dsq12   # d q_extra1 / d p1
+    dq_extra2 = p(IX.extra_rod_flow_dp_m3_s_pa) + k_rod_sq * dsq12   # d q_extra2 / d p2
+    inflow1 = q_a - q_dump - q_leak - area_cap * v + q_extra1
+    inflow2 = q_b + q_leak + area_rod * v + q_extra2
     f_p1 = stiff1 * inflow1 + cav1
     f_p2 = stiff2 * inflow2 + cav2
-    j_p1 = stiff1 * (dqa - g_dump - c_leak) + dbeta1 * factor * v2 * inv_v1v2 * inflow1 + dcav1
-    j_p2 = stiff2 * (dqb - c_leak) + dbeta2 * factor * v1 * inv_v1v2 * inflow2 + dcav2
+    j_p1 = stiff1 * (dqa - g_dump - c_leak + dq_extra1) + dbeta1 * factor * v2 * inv_v1v2 * inflow1 + dcav1
+    j_p2 = stiff2 * (dqb - c_leak + dq_extra2) + dbeta2 * factor * v1 * inv_v1v2 * inflow2 + dcav2
 
     # --- rod, lever, spring, guide (seed 000 eqs. 2-3) ----------------------------------------------------
     f_load, _frac = steam_and_spring_load(blk, lane, stride, t, y)
     fr_rod, dfz_rod, dfv_rod, rate_zr, drz_rod, drv_rod = rod_friction(blk, lane, stride, t, v, zr)
     f_stop, dstop = end_stop_force(y, v, 0.0, p(IX.cylinder_stroke_m), p(IX.rod_stop_stiffness_n_m), p(IX.rod_stop_damping_n_s_m))
+    # Discovery extension: an extra force on the piston and rod [N], + = opening, acting below the load pin
+    # (as the packing friction), a sparse correction of seed 000 eq. 3; exactly 0 with its parameters at 0.
+    # Features: sgn(v) (smooth_sign of v / discovery_sign_velocity_m_s), sgn(v) y / stroke, v, v |v|,
+    # y / stroke, (y / stroke)^2, p1 - p2, and (1 - y / (0.1 stroke))^2 within 10 % of stroke of the seat.
+    inv_sv = d(DX.inv_discovery_sign_v)
+    sgn_v, dsgn_v = smooth_sign(v * inv_sv)
+    near = max(1.0 - 10.0 * xi, 0.0)
+    k_sgn = p(IX.extra_rod_force_sgn_v_n) + p(IX.extra_rod_force_sgn_v_x_n) * xi
+    f_extra_rod = (k_sgn * sgn_v + p(IX.extra_rod_force_v_n_s_m) * v + p(IX.extra_rod_force_v_abs_v_n_s2_m2) * v * abs(v)
+                   + p(IX.extra_rod_force_x_n) * xi + p(IX.extra_rod_force_x2_n) * xi * xi
+                   + p(IX.extra_rod_force_dp_m2) * dp12 + p(IX.extra_rod_force_near_stop_n) * near * near)
+    df_extra_rod_dv = k_sgn * dsgn_v * inv_sv + p(IX.extra_rod_force_v_n_s_m) + 2.0 * p(IX.extra_rod_force_v_abs_v_n_s2_m2) * abs(v)
     inv_m = d(DX.inv_mass)
     f_y = v
-    f_v = (pressure_force(p1, p2, area_cap, area_rod) - fr_rod - f_load + f_stop) * inv_m
-    j_v = (dstop - dfv_rod) * inv_m
+    f_v = (pressure_force(p1, p2, area_cap, area_rod) - fr_rod - f_load + f_stop + f_extra_rod) * inv_m
+    j_v = (dstop - dfv_rod + df_extra_rod_dv) * inv_m
     f_zr = rate_zr
 
     # --- LVDT lag (sensor_lag); with tau = 0 the state is unused (see outputs) ----------------------------------
@@ -292,7 +329,8 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     f = (f_psec, f_xs, f_vs, f_p1, f_p2, f_y, f_v, f_lag, f_zs, f_zr)
     j = (-inv_tau_ih, 0.0, min(j_vs, 0.0), min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0), -inv_tau_lvdt,
          min(drz_spool, 0.0), min(drz_rod, 0.0))
-    c = (-stiff1 * area_cap, stiff2 * area_rod, area_cap * inv_m, -area_rod * inv_m, -dfz_rod * inv_m, drv_rod,
+    c = (-stiff1 * area_cap, stiff2 * area_rod, (area_cap + p(IX.extra_rod_force_dp_m2)) * inv_m,
+         -(area_rod + p(IX.extra_rod_force_dp_m2)) * inv_m, -dfz_rod * inv_m, drv_rod,
          -free * dfz_spool * inv_ms, drv_spool)
     return f, j, c
 
@@ -308,7 +346,9 @@ def outputs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     f, _j, _c = rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s)
     acceleration = f[6]
     s_dc = level_at(blk, lane, stride, t, FR.decalibration)
-    measured = (y_lag if p(IX.lvdt_time_constant_s) > 0.0 else y) + p(IX.lvdt_offset_m) + s_dc * p(IX.decal_lvdt_offset_m)
+    # LVDT reading: span x (lagged) position + offset (lvdt_span_factor 1: calibrated; decalibration@lvdt)
+    measured = (p(IX.lvdt_span_factor) * (y_lag if p(IX.lvdt_time_constant_s) > 0.0 else y) + p(IX.lvdt_offset_m)
+                + s_dc * p(IX.decal_lvdt_offset_m))
     area_cap = d(DX.area_cap_m2)
     area_rod = d(DX.area_rod_side_m2)
     f_pressure = pressure_force(p1, p2, area_cap, area_rod)
