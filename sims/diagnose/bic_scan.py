@@ -324,12 +324,20 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
     b_tr = None
     if (discover or (discover is None and verdict == "unexplained")) and setup.discovery_sites:
         from .discover import discover as discover_terms
-        named = {"effect": ranking[0]["effect"], "site": ranking[0]["site"], "heldout_rmse": ranking[0]["heldout_rmse"]}
+        named = {"effect": ranking[0]["effect"], "site": ranking[0]["site"], "heldout_rmse": ranking[0]["heldout_rmse"],
+                 "score": ranking[0]["score"]}
         if ext:  # asked for after a named verdict: what the extended model still misses
-            on_top = ev.traces(ev.params(cand_knobs[verdict], fits[verdict].x[None, :], ties_all.get(verdict, {})))
+            start = ev.params(cand_knobs[verdict], fits[verdict].x[None, :], ties_all.get(verdict, {}))[:, 0]
         else:
-            on_top = b_tr = ev.traces(P[:, :1])
-        result["discovery"] = discover_terms(tests, on_top, setup.discovery_sites, named)
+            start = P[:, 0]
+        result["discovery"] = found = discover_terms(ev, tests, start, setup.discovery_sites, named, bknobs)
+        # the kept terms that the parameter table carries join the override: a campaign can include them
+        for term in found["terms"]:
+            if term["extension"]["usable"]:
+                overrides.update(term["extension"]["parameters"])
+        if found["terms"]:
+            overrides.update(found["baseline_refit"])
+        result["timing"].update(seconds=time.perf_counter() - t_start, variant_simulations=ev.n_sim)
     if keep_traces:
         Pt = np.column_stack([P[:, 0], ev.params(cand_knobs[verdict], fits[verdict].x[None, :], ties_all.get(verdict, {}))[:, 0]]
                              if ext else [P[:, 0], P[:, 0]])

@@ -1,59 +1,79 @@
 """Discovery (``sims diagnose --discover``): when no named effect explains the data, a sparse correction term,
-written out, at a site the model declares.
+written out, in the equation of the model where it acts.
 
-What this first version covers: the **sensor output equations** (measured = model output + correction),
-because a correction there needs no change of the model's kernel: it is added to the calibrated baseline's
-simulated output afterwards. The force balances and chamber continuities of the issue need a correction
-input inside the model's right-hand side (docs/diagnosis.md, "Discovery").
+The sites are the model's declaration (``DiagnosisSetup.discovery_sites``), of two kinds:
 
-For each declared site (``DiagnosisSetup.discovery_sites``: the measured channel, the model output it
-reads, the features), the correction is ``sum_k theta_k phi_k(y, dy/dt)`` over a small library of physical
-features of the modelled quantity y, in SI units: an offset (1), a gain error (y), a delay or lead (dy/dt),
-a quadratic and a cubic non-linearity (y^2, y^3, centred on the middle of the channel's travel). Forward
-selection: at each step the feature (over all sites) that lowers the fitted part's chi^2 most is added and
-the site's coefficients are refitted by linear least squares on the fitted part; the term is **kept only
-if it pays on the held-out part**: the channel's held-out score N ln J + k ln N falls by at least
-``KEEP_MARGIN`` (the verdict's score margin). At most ``MAX_TERMS`` terms in all.
+* a **sensor output** (measured = model output + correction): the correction is
+  ``sum_k theta_k phi_k(y, dy/dt)`` over a small library of features of the modelled quantity y (an offset
+  (1), a gain error (y), a delay or lead (dy/dt), a quadratic and a cubic non-linearity ((y - y_mid)^2,
+  (y - y_mid)^3)), added to the simulated output, so it is linear in theta;
+* a **balance** (a force balance, a chamber's continuity, ``kind: "balance"``): the correction is an extra
+  force or flow inside the model's right-hand side, ``sum_k theta_k phi_k(states, inputs)``, one extension
+  parameter of the model's table per (site, feature), 0 in the physical model (for st_lp:
+  ``sims/models/st_lp/rhs.py``, the ``extra_*`` rows of its ``parameters.csv``). It enters the dynamics,
+  so the fit is a Gauss-Newton one with the simulator.
 
-Coefficient sds are the least-squares ones scaled by the reduced chi^2; the residuals are not white, so
-they are lower bounds.
+Forward selection over all (site, feature) columns at once, at most ``MAX_TERMS`` terms in all:
+
+1. sensitivities at the current model: the balance columns by simulating each extension parameter
+   perturbed by its scale (one vectorised kernel call for all of them, the fitted part only), the sensor
+   columns analytically (phi / noise sd on that channel's rows);
+2. the column that lowers the fitted part's chi^2 most, with the terms already chosen refitted linearly, is
+   the next term;
+3. all chosen terms are refitted by Gauss-Newton with the simulator (finite-difference Jacobian of the
+   balance terms in one call per iteration, the step simulated at ``LINE_SEARCH`` of its length in one
+   more call, at most ``GN_ITERATIONS``);
+4. the term is **kept only if the held-out score** N ln J + k ln N (all channels, J the mean squared
+   normalised residual, k the number of terms: the verdict's score) **falls by at least** ``KEEP_MARGIN``;
+   otherwise selection stops.
+
+Coefficient sds come from the Gauss-Newton Jacobian, (J^T J)^-1 scaled by the reduced chi^2 when above 1;
+the residuals are not white, so they are lower bounds. A variant whose integration failed is counted in
+``failed_variants`` and its rows are set to the evaluator's failure residual (it can never be selected).
 """
 from __future__ import annotations
 
 import numpy as np
 
-MAX_TERMS = 3
-KEEP_MARGIN = 50.0   # held-out score units, as the verdict's SCORE_MARGIN
+from .fit import FAILED_RESIDUAL
 
-# feature -> (what it is, unit of its coefficient relative to the channel's unit u and the state's unit s)
-FEATURES = {
+MAX_TERMS = 3
+KEEP_MARGIN = 50.0        # held-out score units, as the verdict's SCORE_MARGIN
+GN_ITERATIONS = 3         # Gauss-Newton refits of the chosen terms with the simulator
+LINE_SEARCH = (1.0, 0.5, 0.2)  # fractions of each Gauss-Newton step simulated (one batched call)
+STEP_LENGTHS = (1.0, 0.3)  # fractions of each candidate's first linear step simulated in the selection
+GRID_SCALES = (4.0, 16.0, 64.0)  # balance columns alone at +- these many scale units (selection)
+TRIES_PER_STEP = 2        # candidates refitted and scored on the held-out part before selection stops
+
+SENSOR_FEATURES = {
     "offset": "a zero offset",
     "gain": "a span (gain) error",
     "rate": "a delay (coefficient < 0) or lead of the reading: theta dy/dt",
     "square": "a quadratic non-linearity: theta (y - y_mid)^2",
     "cube": "a cubic non-linearity: theta (y - y_mid)^3",
 }
+FEATURES = SENSOR_FEATURES  # the sensor library (the balance features are the model's declaration)
 
 
-def _features(y: np.ndarray, time_s: np.ndarray, y_mid: float) -> dict:
+def _sensor_features(y: np.ndarray, time_s: np.ndarray, y_mid: float) -> dict:
     """The library's features of the modelled quantity y at every sample."""
     rate = np.gradient(y, time_s)
     d = y - y_mid
     return {"offset": np.ones_like(y), "gain": y, "rate": rate, "square": d ** 2, "cube": d ** 3}
 
 
-def _unit(feature: str, channel_unit: str, state_unit: str) -> str:
+def _sensor_unit(feature: str, channel_unit: str, state_unit: str) -> str:
     return {"offset": channel_unit, "gain": f"{channel_unit}/{state_unit}", "rate": f"{channel_unit} s/{state_unit}",
             "square": f"{channel_unit}/{state_unit}^2", "cube": f"{channel_unit}/{state_unit}^3"}[feature]
 
 
-def _symbol(feature: str, state: str) -> str:
+def _sensor_symbol(feature: str, state: str) -> str:
     return {"offset": "", "gain": f" {state}", "rate": f" d{state}/dt", "square": f" ({state} - {state}_mid)^2",
             "cube": f" ({state} - {state}_mid)^3"}[feature]
 
 
-def _resembles(features: list[str], site: dict, signs: dict) -> str:
-    """The nearest vocabulary effect of a set of selected features, or a plain-words reading."""
+def _sensor_resembles(features: list[str], site: dict, signs: dict) -> str:
+    """The nearest vocabulary effect of a sensor site's selected features, or a plain-words reading."""
     chosen = set(features)
     if chosen & {"square", "cube"}:
         return f"a non-linearity of the {site['sensor']} (not in the effect vocabulary)"
@@ -66,106 +86,293 @@ def _resembles(features: list[str], site: dict, signs: dict) -> str:
     return f"a mixed correction of the {site['sensor']} reading"
 
 
-def discover(tests: list, baseline_traces: list, sites: dict, best_named: dict | None = None) -> dict:
-    """Sparse correction terms at the declared sensor sites, fitted on the fitted parts, kept on the held-out.
+class _Columns:
+    """The candidate columns: (site, feature) with how each enters the model."""
 
-    ``tests``: the measured tests (masks set); ``baseline_traces``: ``Evaluator.traces`` of the calibrated
-    baseline, one dict per test; ``sites``: name -> {"channel", "state" (model output of the modelled
-    quantity), "symbol", "channel_unit", "state_unit", "sensor", "features"}; ``best_named``: the best named
-    candidate's held-out position RMSE, for the comparison.
+    def __init__(self, ev, sites: dict, base: np.ndarray, baseline_knobs=()):
+        self.ev = ev
+        self.sites = sites
+        names = ev.spec.table.names
+        self.lo = np.array([p.min for p in ev.spec.table.parameters])
+        self.hi = np.array([p.max for p in ev.spec.table.parameters])
+        self.base = base
+        self.cols = []
+        for site_name, site in sites.items():
+            if site.get("kind") == "balance":
+                for feature, spec in site["features"].items():
+                    self.cols.append({"site": site_name, "feature": feature, "kind": "balance",
+                                      "row": names.index(spec["parameter"]), "scale": spec["scale"], **spec})
+            else:
+                for feature in site["features"]:
+                    self.cols.append({"site": site_name, "feature": feature, "kind": "sensor", "scale": 1.0,
+                                      "channel": site["channel"], "state": site["state"]})
+        self.balance = [i for i, c in enumerate(self.cols) if c["kind"] == "balance"]
+        # the baseline knobs are refitted with every term, under their Gaussian priors (as a candidate's fit
+        # frees them): a calibration that absorbed part of the hidden effect is not left for the terms to undo
+        self.knobs = []
+        for k in baseline_knobs:
+            self.knobs.append(len(self.cols))
+            self.cols.append({"site": "baseline", "feature": k.name, "kind": "baseline", "row": names.index(k.name),
+                              "scale": 0.1 * k.unit, "prior_centre": k.start, "prior_sd": k.unit})
+        self.candidates = [i for i, c in enumerate(self.cols) if c["kind"] != "baseline"]
+
+    def prior_rows(self, theta: dict) -> np.ndarray:
+        """The baseline knobs' prior rows (x in prior sds) at theta."""
+        return np.array([(self.base[self.cols[i]["row"]] + theta.get(i, 0.0) - self.cols[i]["prior_centre"])
+                         / self.cols[i]["prior_sd"] for i in self.knobs])
+
+    def params(self, theta: dict) -> np.ndarray:
+        """The parameter column with the balance coefficients of ``theta`` (column index -> SI value)."""
+        P = self.base.copy()
+        for i, v in theta.items():
+            c = self.cols[i]
+            if c["kind"] != "sensor":
+                P[c["row"]] = self.base[c["row"]] + v
+        return np.clip(P, self.lo, self.hi)
+
+
+def _rows(ev, tests, P: np.ndarray, part: str, cols: _Columns, theta_sets: list[dict]):
+    """Normalised residual rows (n_sets, n_rows) of the parameter columns P with each set's sensor
+    corrections, the sensor feature columns (n_sets, n_rows, n_cols: 0 for balance columns), the failed mask
+    and the rows' channel labels."""
+    n = P.shape[1]
+    sims = ev.simulate(P, part)
+    R, F, labels = [], [], []
+    failed = np.zeros(n, bool)
+    for test, (y, bad) in zip(tests, sims):
+        if y is None:
+            continue
+        mask = (test.fit_mask if part == "fit" else test.heldout_mask)[: y.shape[2]]
+        if not mask.any():
+            continue
+        failed |= bad
+        for col, meas in test.channels.items():
+            out = y[:, ev.out_index[ev.channels[col]], :]
+            r = out - meas[: y.shape[2]][None, :]
+            feats = np.zeros((n, y.shape[2], len(cols.cols)))
+            for j, c in enumerate(cols.cols):
+                if c["kind"] != "sensor" or c["channel"] != col:
+                    continue
+                state = y[:, ev.out_index[c["state"]], :]
+                for s in range(n):
+                    on_fit = state[s][test.fit_mask[: y.shape[2]]]  # the centre of the fitted part in both parts
+                    y_mid = 0.5 * (float(np.min(on_fit)) + float(np.max(on_fit))) if on_fit.size else float(np.mean(state[s]))
+                    feats[s, :, j] = _sensor_features(state[s], test.time_s[: y.shape[2]], y_mid)[c["feature"]]
+            for s, theta in enumerate(theta_sets):
+                for j, v in theta.items():
+                    if cols.cols[j]["kind"] == "sensor":
+                        r[s] += v * feats[s, :, j]
+            r = r[:, mask] / test.sigma[col]
+            r[bad] = FAILED_RESIDUAL
+            r[~np.isfinite(r)] = FAILED_RESIDUAL
+            R.append(r)
+            F.append(feats[:, mask, :] / test.sigma[col])
+            labels += [col] * int(mask.sum())
+    return np.concatenate(R, axis=1), np.concatenate(F, axis=1), failed, np.array(labels)
+
+
+def _score(z: np.ndarray, k: int) -> tuple[float, float]:
+    j = float(np.mean(z ** 2))
+    return z.size * np.log(j) + k * np.log(z.size), j
+
+
+class _Search:
+    def __init__(self, ev, tests, cols: _Columns):
+        self.ev, self.tests, self.cols = ev, tests, cols
+        self.failed = 0
+
+    def evaluate(self, theta_sets: list[dict], part: str):
+        P = np.column_stack([self.cols.params(t) for t in theta_sets])
+        R, F, failed, labels = _rows(self.ev, self.tests, P, part, self.cols, theta_sets)
+        self.failed += int(failed.sum())
+        return R, F, failed, labels
+
+    def jacobian(self, theta: dict, which: list[int]):
+        """Residual rows of the fitted part at theta (the baseline knobs' prior rows appended) and their
+        derivatives (n_rows, len(which)) per SI unit of each column's coefficient: balance and baseline
+        columns by a finite difference of one scale (one call), sensor columns analytically."""
+        sim = [i for i in which if self.cols.cols[i]["kind"] != "sensor"]
+        sets = [theta] + [{**theta, i: theta.get(i, 0.0) + self.cols.cols[i]["scale"]} for i in sim]
+        R, F, failed, _labels = self.evaluate(sets, "fit")
+        r0 = R[0]
+        J = np.zeros((r0.size, len(which)))
+        for k, i in enumerate(which):
+            c = self.cols.cols[i]
+            if c["kind"] != "sensor":
+                s = 1 + sim.index(i)
+                J[:, k] = 0.0 if failed[s] else (R[s] - r0) / c["scale"]
+            else:
+                J[:, k] = F[0, :, i]
+        Jp = np.zeros((len(self.cols.knobs), len(which)))
+        for k, i in enumerate(which):
+            if i in self.cols.knobs:
+                Jp[self.cols.knobs.index(i), k] = 1.0 / self.cols.cols[i]["prior_sd"]
+        return np.concatenate([r0, self.cols.prior_rows(theta)]), np.vstack([J, Jp]), bool(failed[0])
+
+    def fit_costs(self, sets: list[dict]) -> np.ndarray:
+        """Mean squared residual of the fitted part's data rows of each set (inf where it failed)."""
+        R, _F, failed, _l = self.evaluate(sets, "fit")
+        return np.where(failed, np.inf, np.mean(R ** 2, axis=1))
+
+
+def _lstsq(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Least-squares step delta minimising |r + J delta|, columns normalised first (their SI magnitudes
+    span many decades)."""
+    norms = np.linalg.norm(J, axis=0)
+    norms[norms == 0] = 1.0
+    return np.linalg.lstsq(J / norms, -r, rcond=None)[0] / norms
+
+
+def _refit(search: _Search, theta: dict, chosen: list[int]) -> tuple[dict, np.ndarray, float]:
+    """Gauss-Newton on the chosen columns' coefficients and the baseline knobs with the simulator; returns
+    theta, the chosen coefficients' sds (SI) and the fitted part's mean squared residual."""
+    which = chosen + search.cols.knobs
+    n_prior = len(search.cols.knobs)
+    r, J, _ = search.jacobian(theta, which)
+    cost = float(np.mean(r[: r.size - n_prior] ** 2))
+    for _it in range(GN_ITERATIONS):
+        delta = _lstsq(J, r)
+        trials = [{**theta, **{i: theta.get(i, 0.0) + a * d for i, d in zip(which, delta)}} for a in LINE_SEARCH]
+        costs = search.fit_costs(trials)
+        best = int(np.argmin(costs))
+        if not costs[best] < cost * (1.0 - 1e-4):
+            break
+        theta = trials[best]
+        r, J, _ = search.jacobian(theta, which)
+        cost = float(np.mean(r[: r.size - n_prior] ** 2))
+    n_data = r.size - n_prior
+    dof = max(n_data - len(which), 1)
+    norms = np.linalg.norm(J, axis=0)
+    norms[norms == 0] = 1.0
+    Jn = J / norms  # normalised columns: pinv's cut-off must not drop a column for its SI magnitude
+    cov = np.linalg.pinv(Jn.T @ Jn) / np.outer(norms, norms) * max(1.0, float(r[:n_data] @ r[:n_data]) / dof)
+    return theta, np.sqrt(np.maximum(np.diag(cov)[: len(chosen)], 0.0)), cost
+
+
+def discover(ev, tests: list, start: np.ndarray, sites: dict, best_named: dict | None = None, baseline_knobs=()) -> dict:
+    """Sparse correction terms at the declared sites, fitted on the fitted parts, kept on the held-out ones.
+
+    ``ev``: the strategy's ``Evaluator``; ``start``: the parameter column of the model the terms correct (the
+    calibrated baseline, or the extended model after a named verdict); ``sites``: the setup's
+    ``discovery_sites``; ``best_named``: the best named candidate (effect, site, held-out position RMSE and
+    score), for the comparison.
     """
-    data = {}
-    for name, site in sites.items():
-        rows = {"fit": [], "held": []}
-        for test, tr in zip(tests, baseline_traces):
-            col = site["channel"]
-            if col not in test.channels:
-                continue
-            y = tr[f"model_{site['state']}"]
-            modelled = tr[col]
-            measured = test.channels[col][: y.size]
-            y_mid = 0.5 * (float(np.min(y)) + float(np.max(y)))
-            feats = _features(y, test.time_s[: y.size], y_mid)
-            phi = np.column_stack([feats[f] for f in site["features"]])
-            r = measured - modelled
-            for part, mask in (("fit", test.fit_mask), ("held", test.heldout_mask)):
-                m = mask[: y.size]
-                rows[part].append((phi[m] / test.sigma[col], r[m] / test.sigma[col]))
-        if rows["fit"] and rows["held"]:
-            data[name] = {part: (np.vstack([p for p, _ in rs]), np.concatenate([z for _, z in rs]))
-                          for part, rs in rows.items()}
-
-    def solve(name, chosen):
-        phi, z = data[name]["fit"]
-        cols = [sites[name]["features"].index(f) for f in chosen]
-        A = phi[:, cols]
-        theta, *_ = np.linalg.lstsq(A, z, rcond=None)
-        resid = z - A @ theta
-        dof = max(z.size - len(cols), 1)
-        cov = np.linalg.pinv(A.T @ A) * max(1.0, float(resid @ resid) / dof)
-        return theta, np.sqrt(np.maximum(np.diag(cov), 0.0)), float(np.mean(resid ** 2))
-
-    def held_score(name, chosen, theta):
-        phi, z = data[name]["held"]
-        if chosen:
-            cols = [sites[name]["features"].index(f) for f in chosen]
-            z = z - phi[:, cols] @ theta
-        j = float(np.mean(z ** 2))
-        return z.size * np.log(j) + len(chosen) * np.log(z.size), j
-
-    chosen = {name: [] for name in data}
+    cols = _Columns(ev, sites, start, baseline_knobs)
+    search = _Search(ev, tests, cols)
+    R_h, _F, _f, held_labels = search.evaluate([{}], "heldout")
+    score0, j0 = _score(R_h[0], 0)
+    score_now = score0
+    theta: dict = {}
+    chosen: list[int] = []
+    sds = np.zeros(0)
     trail = []
     for _step in range(MAX_TERMS):
-        best = None
-        for name in data:
-            n_fit = data[name]["fit"][1].size
-            now = solve(name, chosen[name])[2] if chosen[name] else float(np.mean(data[name]["fit"][1] ** 2))
-            for feature in sites[name]["features"]:
-                if feature in chosen[name]:
-                    continue
-                drop = n_fit * (now - solve(name, chosen[name] + [feature])[2])  # in chi^2 units, comparable across sites
-                if best is None or drop > best[0]:
-                    best = (drop, name, feature)
-        if best is None:
-            break
-        _drop, name, feature = best
-        before_theta = solve(name, chosen[name])[0] if chosen[name] else np.zeros(0)
-        before, _ = held_score(name, chosen[name], before_theta)
-        trial = chosen[name] + [feature]
-        after, _ = held_score(name, trial, solve(name, trial)[0])
-        kept = before - after >= KEEP_MARGIN
-        trail.append({"site": name, "feature": feature, "heldout_score_gain": float(before - after), "kept": bool(kept)})
+        others = [i for i in cols.candidates if i not in chosen]
+        fixed = chosen + cols.knobs
+        r, J, _ = search.jacobian(theta, fixed + others)
+        # each candidate column with the chosen ones and the baseline knobs: its linear least-squares step,
+        # then the real cost of that step, simulated at STEP_LENGTHS of its length (the knobs move too), and each balance column also alone on a
+        # signed magnitude grid (GRID_SCALES, the stick state makes a linear step from 0 an unreliable
+        # promise: a friction of 30 scale units is not 30 times one); all in one batched call
+        ranked, trials, owners = [], [], []
+        for k, i in enumerate(others):
+            cand = fixed + [i]
+            A = np.column_stack([J[:, :len(fixed)], J[:, len(fixed) + k]])
+            if not np.any(A[:, -1]):
+                continue
+            delta = _lstsq(A, r)
+            for a in STEP_LENGTHS:
+                trials.append({**theta, **{j: theta.get(j, 0.0) + a * d for j, d in zip(cand, delta)}})
+                owners.append(i)
+            if cols.cols[i]["kind"] == "balance":
+                for g in GRID_SCALES:
+                    for sign in (1.0, -1.0):
+                        trials.append({**theta, i: sign * g * cols.cols[i]["scale"]})
+                        owners.append(i)
+        if trials:
+            costs = search.fit_costs(trials)
+            best_of = {}
+            for c_, i, t_ in zip(costs, owners, trials):
+                if i not in best_of or c_ < best_of[i][0]:
+                    best_of[i] = (float(c_), t_)
+            ranked += [(c_, i, t_) for i, (c_, t_) in best_of.items()]
+        ranked.sort(key=lambda x: x[0])
+        kept = False
+        for cost_step, i, t_start in ranked[:TRIES_PER_STEP]:
+            trial_chosen = chosen + [i]
+            trial_theta, trial_sd, _cost = _refit(search, t_start, trial_chosen)
+            R_h, _F, failed, _l = search.evaluate([trial_theta], "heldout")
+            score_trial, _j = _score(R_h[0], len(trial_chosen))
+            c = cols.cols[i]
+            kept = bool(not failed[0] and score_now - score_trial >= KEEP_MARGIN)
+            trail.append({"site": c["site"], "feature": c["feature"], "fit_cost_of_step": float(cost_step),
+                          "heldout_score_gain": float(score_now - score_trial), "kept": kept, "failed": bool(failed[0])})
+            if kept:
+                theta, chosen, sds, score_now = trial_theta, trial_chosen, trial_sd, score_trial
+                break
         if not kept:
             break
-        chosen[name] = trial
 
-    found = []
-    for name, feats in chosen.items():
-        if not feats:
-            continue
-        site = sites[name]
-        # rows and features were both divided by the noise sd: the coefficients are in SI units
-        theta, sd, _ = solve(name, feats)
-        sigma = _channel_sigma(tests, site["channel"])
-        _s0, j0 = held_score(name, [], np.zeros(0))
-        _s1, j1 = held_score(name, feats, theta)
-        terms = [{"feature": f, "meaning": FEATURES[f], "coefficient": float(t), "sd": float(s),
-                  "unit": _unit(f, site["channel_unit"], site["state_unit"])} for f, t, s in zip(feats, theta, sd)]
-        expression = f"extra {site['reading']} = " + " + ".join(
-            f"({t['coefficient']:.4g} +- {t['sd']:.2g} {t['unit']}){_symbol(t['feature'], site['symbol'])}" for t in terms)
-        rmse0, rmse1 = sigma * np.sqrt(j0), sigma * np.sqrt(j1)
-        found.append({
-            "site": name, "equation": site["equation"], "terms": terms, "expression": expression,
-            "heldout": {"channel": site["channel"], "rmse_before": rmse0, "rmse_after": rmse1,
-                        "gain_pct": 100.0 * (1.0 - rmse1 / rmse0) if rmse0 > 0 else 0.0,
-                        "excess_removed": (j0 - j1) / (j0 - 1.0) if j0 > 1.0 else 0.0},
-            "resembles": _resembles(feats, site, {t["feature"]: np.sign(t["coefficient"]) for t in terms}),
-            "extension": _extension(feats, theta, site),
-        })
-    out = {"terms": found, "trail": trail, "max_terms": MAX_TERMS}
+    out = {"terms": [], "trail": trail, "max_terms": MAX_TERMS, "failed_variants": search.failed,
+           "heldout_score": {"before": float(score0), "after": float(score_now)}}
     if best_named is not None:
         out["best_named"] = best_named
+        if "score" in best_named:
+            out["heldout_score"]["best_named"] = float(best_named["score"])
+    if not chosen:
+        return out
+    # per-channel held-out figures: the start model and the corrected one (one call)
+    R_both, _F, _f, _l = search.evaluate([{}, theta], "heldout")
+    channels = {}
+    for col in dict.fromkeys(held_labels):
+        sel = held_labels == col
+        sigma = _channel_sigma(tests, col)
+        jb, ja = float(np.mean(R_both[0][sel] ** 2)), float(np.mean(R_both[1][sel] ** 2))
+        rb, ra = sigma * np.sqrt(jb), sigma * np.sqrt(ja)
+        channels[col] = {"rmse_before": rb, "rmse_after": ra, "gain_pct": 100.0 * (1.0 - ra / rb) if rb > 0 else 0.0,
+                         "excess_removed": (jb - ja) / (jb - 1.0) if jb > 1.0 else 0.0}
+    out["heldout_channels"] = channels
+    out["baseline_refit"] = {cols.cols[i]["feature"]: float(start[cols.cols[i]["row"]] + theta.get(i, 0.0)) for i in cols.knobs}
+    by_site: dict = {}
+    for i, sd in zip(chosen, sds):
+        by_site.setdefault(cols.cols[i]["site"], []).append((i, theta[i], float(sd)))
+    for site_name, items in by_site.items():
+        out["terms"].append(_write_term(site_name, sites[site_name], items, cols, channels, ev))
     return out
+
+
+def _write_term(site_name: str, site: dict, items: list, cols: _Columns, channels: dict, ev) -> dict:
+    """One site's discovered correction: where, what (coefficients, sds, units), how much, what it resembles."""
+    table = ev.spec.table
+    terms = []
+    for i, value, sd in items:
+        c = cols.cols[i]
+        if c["kind"] == "balance":
+            unit = table.by_name[c["parameter"]].unit
+            terms.append({"feature": c["feature"], "meaning": c["meaning"], "symbol": c["symbol"], "parameter": c["parameter"],
+                          "coefficient": float(value), "sd": sd, "unit": unit})
+        else:
+            terms.append({"feature": c["feature"], "meaning": SENSOR_FEATURES[c["feature"]],
+                          "symbol": _sensor_symbol(c["feature"], site["symbol"]),
+                          "coefficient": float(value), "sd": sd,
+                          "unit": _sensor_unit(c["feature"], site["channel_unit"], site["state_unit"])})
+    expression = f"extra {site['reading']} = " + " + ".join(
+        f"({t['coefficient']:.4g} +- {t['sd']:.2g} {t['unit']})" + (f" {t['symbol']}" if "parameter" in t else t["symbol"])
+        for t in terms)
+    if site.get("kind") == "balance":
+        signs = {t["feature"]: float(np.sign(t["coefficient"])) for t in terms}
+        resembles = site["resembles"](signs) if callable(site.get("resembles")) else site.get("resembles", "")
+        channel = site.get("channel", "position_m")
+        extension = {"usable": True, "parameters": {t["parameter"]: t["coefficient"] for t in terms},
+                     "note": "the extension parameters " + ", ".join(t["parameter"] for t in terms)
+                             + " in override.yaml (a campaign includes it)"}
+    else:
+        resembles = _sensor_resembles([t["feature"] for t in terms], site, {t["feature"]: np.sign(t["coefficient"]) for t in terms})
+        channel = site["channel"]
+        extension = _sensor_extension([t["feature"] for t in terms], np.array([t["coefficient"] for t in terms]), site, ev)
+    h = channels.get(channel, {})
+    return {"site": site_name, "kind": site.get("kind", "sensor"), "equation": site["equation"], "terms": terms,
+            "expression": expression, "heldout": {"channel": channel, **h}, "resembles": resembles, "extension": extension}
 
 
 def _channel_sigma(tests, col) -> float:
@@ -173,11 +380,14 @@ def _channel_sigma(tests, col) -> float:
     return float(sig[0]) if len(set(sig)) == 1 else float(np.sqrt(np.mean(np.square(sig))))
 
 
-def _extension(features: list[str], theta: np.ndarray, site: dict) -> dict:
-    """The correction as parameter overrides for campaigns, where the model's table can carry it."""
-    if features == ["offset"] and site.get("offset_parameter"):
-        return {"usable": True, "parameters": {site["offset_parameter"]: float(theta[0])},
-                "note": f"add to {site['offset_parameter']} of the calibrated baseline"}
+def _sensor_extension(features: list[str], theta: np.ndarray, site: dict, ev) -> dict:
+    """A sensor correction as parameter overrides for campaigns, where the model's table can carry it."""
+    carried = {f: site.get(f"{f}_parameter") for f in features}
+    if all(carried.values()):
+        base = {name: ev.base[ev.spec.table.names.index(name)] for name in carried.values()}
+        params = {name: float(base[name] + v) for (f, name), v in zip(carried.items(), theta)}
+        return {"usable": True, "parameters": params,
+                "note": "add to " + ", ".join(carried.values()) + " of the calibrated baseline"}
     return {"usable": False, "parameters": {},
-            "note": f"the parameter table has no {', '.join(f for f in features if f != 'offset')} term for the "
+            "note": f"the parameter table has no {', '.join(f for f, p in carried.items() if not p)} term for the "
                     f"{site['sensor']}; a model extension would carry it (docs/diagnosis.md, Discovery)"}

@@ -49,8 +49,12 @@ def draw_case(spec, seed: int, effect: str | None = "random", fixed: dict | None
     for name in setup.baseline:
         nominal = spec.table.by_name[name].default
         overrides[name] = nominal * (1.0 + rng.uniform(-rig["baseline_spread"], rig["baseline_spread"]))
+    outside = rig.get("out_of_vocabulary", {})
+    if effect is not None and effect not in rig["effect_ranges"] and effect not in outside:
+        raise InputError(f"--effect: {effect!r} is neither a candidate ({', '.join(names)}) nor an out-of-vocabulary "
+                         f"effect ({', '.join(sorted(outside)) or 'none'})")
     if effect is not None:
-        for name, (lo, hi) in rig["effect_ranges"][effect].items():
+        for name, (lo, hi) in {**rig["effect_ranges"], **outside}[effect].items():
             v = np.exp(rng.uniform(np.log(lo), np.log(hi))) if name in rig.get("log_uniform", ()) else rng.uniform(lo, hi)
             if name in rig["signed"] and rng.random() < 0.5:
                 v = -v
@@ -60,6 +64,8 @@ def draw_case(spec, seed: int, effect: str | None = "random", fixed: dict | None
     if effect is not None:
         for dep, (src, offset) in setup.ties.get(effect, {}).items():  # as the fit ties them
             overrides[dep] = overrides[src] + offset
+        for dep, (src, factor) in rig.get("out_of_vocabulary_ties", {}).get(effect, {}).items():
+            overrides[dep] = overrides[src] * factor
     return {"seed": int(seed), "effect": effect or "none", "overrides": {k: float(v) for k, v in overrides.items()}}
 
 

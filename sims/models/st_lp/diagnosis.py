@@ -59,19 +59,106 @@ SITES = {
     "steam_force": "valve guide", "spring_loss": "closing spring", "air_entrainment": "cylinder oil",
 }
 
-# Where --discover may write a correction term (sims.diagnose.discover): the sensor output equations, whose
-# correction is added to the simulated output (a force balance or a chamber's continuity would need a
-# correction input in the kernel, rhs.py).
-DISCOVERY_SITES = {
+# Where --discover may write a correction term (sims.diagnose.discover). Sensor output equations: the correction
+# is added to the simulated output. Balances (kind "balance"): the correction is an extension parameter of
+# parameters.csv per (site, feature), added inside rhs.py's equation (0 in the physical model); "scale" is
+# the coefficient's unit step for the finite-difference sensitivities (about what moves the fit by a
+# noise sd or more on this rig).
+
+
+def _rod_resembles(signs: dict) -> str:
+    if signs.get("sgn(v) y/stroke") and signs.get("sgn(v) y/stroke", 0) < 0:
+        return "position-dependent friction on the rod (coulomb_friction rising with lift; not in the vocabulary)"
+    if signs.get("v|v|", 0) < 0:
+        return "quadratic (turbulent) damping of the rod (not in the vocabulary; the nearest is coulomb_friction + viscous damping)"
+    if signs.get("sgn(v)", 0) < 0:
+        return "coulomb_friction at the rod packing"
+    if signs.get("v", 0) < 0:
+        return "more viscous damping of the rod (cylinder_damping_n_s_m; not a vocabulary effect)"
+    if "y/stroke" in signs or "(y/stroke)^2" in signs:
+        return "a lift-dependent load on the rod (steam_force or spring_loss when it grows with lift)"
+    if "near closed stop" in signs:
+        return "a force near the seat (a cushion or seat effect; not in the vocabulary)"
+    if "p1 - p2" in signs:
+        return "a pressure-area error of the piston (not in the vocabulary)"
+    return "a force on the rod the vocabulary has no word for"
+
+
+def _spool_resembles(signs: dict) -> str:
+    if signs.get("sgn(v_s)", 0) < 0:
+        return "coulomb_friction at the servo spool"
+    if "x_s" in signs:
+        return "a changed spool centring stiffness (spool_spring_rate_n_m, or a flow force)"
+    return "a force on the servo spool the vocabulary has no word for"
+
+
+def _chamber_resembles(signs: dict) -> str:
+    if any(v < 0 for v in signs.values()):
+        kind = "pressure-dependent (orifice-like) " if any("sqrt" in f for f in signs) else ""
+        return f"internal_leakage: a {kind}leak out of the chamber (the vocabulary's is linear, across the piston seal)"
+    return "an extra inflow into the chamber (a flow the vocabulary has no word for)"
+
+
+_ROD = "extension parameters of the rod force balance"
+BALANCE_SITES = {
+    "rod force balance": {
+        "kind": "balance", "reading": "rod force", "channel": "position_m", "resembles": _rod_resembles,
+        "equation": "seed 000 eq. 3: M y'' = p1 A1 - p2 A2 - sigma y' - F_load - F_r + extra rod force (on the rod, + opening)",
+        "features": {
+            "sgn(v)": {"parameter": "extra_rod_force_sgn_v_n", "scale": 50.0, "symbol": "sgn(v)", "meaning": "a Coulomb-like force"},
+            "sgn(v) y/stroke": {"parameter": "extra_rod_force_sgn_v_x_n", "scale": 50.0, "symbol": "sgn(v) y/stroke",
+                                "meaning": "a friction that grows with position"},
+            "v": {"parameter": "extra_rod_force_v_n_s_m", "scale": 200.0, "symbol": "v", "meaning": "a viscous force"},
+            "v|v|": {"parameter": "extra_rod_force_v_abs_v_n_s2_m2", "scale": 1.0e4, "symbol": "v|v|",
+                     "meaning": "a quadratic (turbulent) damping"},
+            "y/stroke": {"parameter": "extra_rod_force_x_n", "scale": 50.0, "symbol": "y/stroke", "meaning": "a position-proportional load"},
+            "(y/stroke)^2": {"parameter": "extra_rod_force_x2_n", "scale": 50.0, "symbol": "(y/stroke)^2", "meaning": "a quadratic load"},
+            "p1 - p2": {"parameter": "extra_rod_force_dp_m2", "scale": 1.0e-4, "symbol": "(p1 - p2)", "meaning": "a pressure-area error"},
+            "near closed stop": {"parameter": "extra_rod_force_near_stop_n", "scale": 50.0, "symbol": "(1 - y/(0.1 stroke))^2 [y < 0.1 stroke]",
+                                 "meaning": "a force near the seat"},
+        }},
+    "spool force balance": {
+        "kind": "balance", "reading": "spool force", "channel": "position_m", "resembles": _spool_resembles,
+        "equation": "seed 000 eq. 1: M x_s'' = P_sec A - K (x_s + x0 + r y) - F_friction + F_flow + extra spool force (+ opening)",
+        "features": {
+            "sgn(v_s)": {"parameter": "extra_spool_force_sgn_v_n", "scale": 1.0, "symbol": "sgn(v_s)", "meaning": "a Coulomb-like force"},
+            "v_s": {"parameter": "extra_spool_force_v_n_s_m", "scale": 50.0, "symbol": "v_s", "meaning": "a viscous force"},
+            "x_s": {"parameter": "extra_spool_force_x_n_m", "scale": 2000.0, "symbol": "x_s", "meaning": "a spring force"},
+        }},
+    "cap chamber continuity": {
+        "kind": "balance", "reading": "cap-chamber inflow", "channel": "position_m", "resembles": _chamber_resembles,
+        "equation": "Merritt eq. 2-37: V1/beta p1' = q_A - q_dump - C (p1 - p2) - A1 y' + extra cap-chamber inflow",
+        "features": {
+            "p1 - p2": {"parameter": "extra_cap_flow_dp_m3_s_pa", "scale": 2.0e-11, "symbol": "(p1 - p2)", "meaning": "a laminar leak"},
+            "sqrt|p1 - p2|": {"parameter": "extra_cap_flow_sqrt_dp_m3_s_pa05", "scale": 1.0e-8, "symbol": "sgn(p1 - p2) sqrt|p1 - p2|",
+                              "meaning": "an orifice-like leak"},
+            "y sqrt|p1 - p2|": {"parameter": "extra_cap_flow_x_sqrt_dp_m3_s_pa05", "scale": 2.0e-8,
+                                "symbol": "(y/stroke) sgn(p1 - p2) sqrt|p1 - p2|", "meaning": "a position-dependent orifice-like leak"},
+        }},
+    "rod chamber continuity": {
+        "kind": "balance", "reading": "rod-chamber inflow", "channel": "position_m", "resembles": _chamber_resembles,
+        "equation": "Merritt eq. 2-37: V2/beta p2' = q_B + C (p1 - p2) + A2 y' + extra rod-chamber inflow",
+        "features": {
+            "p2 - p1": {"parameter": "extra_rod_flow_dp_m3_s_pa", "scale": 2.0e-11, "symbol": "(p2 - p1)", "meaning": "a laminar leak"},
+            "sqrt|p2 - p1|": {"parameter": "extra_rod_flow_sqrt_dp_m3_s_pa05", "scale": 1.0e-8, "symbol": "sgn(p2 - p1) sqrt|p2 - p1|",
+                              "meaning": "an orifice-like leak"},
+            "y sqrt|p2 - p1|": {"parameter": "extra_rod_flow_x_sqrt_dp_m3_s_pa05", "scale": 2.0e-8,
+                                "symbol": "(y/stroke) sgn(p2 - p1) sqrt|p2 - p1|", "meaning": "a position-dependent orifice-like leak"},
+        }},
+}
+
+SENSOR_SITES = {
     "LVDT output": {"channel": "position_m", "state": "position_m", "symbol": "y", "channel_unit": "m", "state_unit": "m",
                     "sensor": "LVDT", "reading": "LVDT reading",
-                    "equation": "measured position = rod position y (through the LVDT's lag and offset) + correction",
-                    "features": ["offset", "gain", "rate", "square", "cube"], "offset_parameter": "lvdt_offset_m"},
+                    "equation": "measured position = span x rod position y (through the LVDT's lag) + offset + correction",
+                    "features": ["offset", "gain", "rate", "square", "cube"], "offset_parameter": "lvdt_offset_m",
+                    "gain_parameter": "lvdt_span_factor"},
     "load pin output": {"channel": "force_n", "state": "force_n", "symbol": "F", "channel_unit": "N", "state_unit": "N",
                         "sensor": "load pin", "reading": "load-pin reading",
                         "equation": "measured force = rod force F + correction",
                         "features": ["offset", "gain", "rate", "square"]},
 }
+DISCOVERY_SITES = {**BALANCE_SITES, **SENSOR_SITES}
 
 # measured-data column -> model output
 CHANNELS = {"position_m": "lvdt_position_m", "force_n": "force_n", "p_sec_pa": "p_sec_pa",
@@ -115,6 +202,20 @@ SYNTHETIC_TEST = {
         "spring_loss": {"closing_spring_rate_n_m": (0.5e4, 3.0e4), "closing_spring_preload_n": (800.0, 2000.0)},
         "air_entrainment": {"bulk_modulus_factor": (0.05, 0.07)},
     },
+    # Effects outside the vocabulary (python -m sims.diagnose.synth --effect NAME; tests/test_diagnose.py): no
+    # candidate has them; discovery should write them out in the right equation. Made with the discovery
+    # extension parameters of parameters.csv (the physics each stands for in docs/diagnosis.md).
+    "out_of_vocabulary": {
+        # quadratic (turbulent) damping of the rod: F = -c v|v|, c in N s^2/m^2
+        "quadratic_damping": {"extra_rod_force_v_abs_v_n_s2_m2": (-4.0e5, -2.0e5)},
+        # rod friction that grows with lift (a packing worn unevenly, a bent rod): F = -F1 sgn(v) y/stroke
+        "position_dependent_friction": {"extra_rod_force_sgn_v_x_n": (-2500.0, -1500.0)},
+        # an orifice-like leak across the piston (a scored seal: q = k sgn(dp) sqrt|dp|, the conductance falls
+        # with pressure), the same flow out of the cap chamber and into the rod chamber
+        "pressure_dependent_leakage": {"extra_cap_flow_sqrt_dp_m3_s_pa05": (-2.0e-7, -1.0e-7)},
+    },
+    # the out-of-vocabulary effects' dependent parameters: name -> {dependent: (drawn parameter, factor)}
+    "out_of_vocabulary_ties": {"pressure_dependent_leakage": {"extra_rod_flow_sqrt_dp_m3_s_pa05": ("extra_cap_flow_sqrt_dp_m3_s_pa05", 1.0)}},
     "signed": {"ih_zero_offset_pa", "steam_force_closed_n"},
     "log_uniform": {"friction_coulomb_rod_n", "spool_overlap_m", "piston_leakage_m3_s_pa", "spool_clearance_conductance_m3_s_pa",
                     "lvdt_time_constant_s", "ih_time_constant_s", "command_delay_s", "steam_force_closed_n"},
