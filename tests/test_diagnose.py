@@ -22,9 +22,10 @@ BEHAVIOUR = Path(__file__).parent / "data" / "behaviour"  # recorded --json obje
 
 DT = None  # generator and diagnosis both under the kernel's error control (default tolerance)
 EFFECTS = sorted(EFFECT_RANGES)
-# 2 cases per candidate (effect at a site) by default, 28 diagnoses (33 before issue 20: the test kept its time);
-# DIAGNOSE_CASES=42 gives 3 each, the sweep docs/diagnosis.md reports (the first 28 cases are the same).
-N_EFFECT_CASES = int(os.environ.get("DIAGNOSE_CASES", str(2 * len(EFFECTS))))
+# 28 diagnoses by default, cycling through the 16 candidates (effect at a site; every one at least once, the
+# first 12 twice: the test keeps its time since the LVDT span and spool stiction joined); DIAGNOSE_CASES=48
+# gives 3 each, the sweep docs/diagnosis.md reports (its first 28 cases are these).
+N_EFFECT_CASES = int(os.environ.get("DIAGNOSE_CASES", "28"))
 CLEAN_SEEDS = (9001, 9002, 9003)
 
 
@@ -130,6 +131,58 @@ def test_discovery_writes_out_a_sensor_non_linearity(clean_cases, tmp_path):
     assert lvdt[0]["heldout"]["excess_removed"] >= 0.5
     assert "non-linearity of the LVDT" in lvdt[0]["resembles"]
     assert sum(len(t["terms"]) for t in terms) <= 3
+
+
+# Effects outside the vocabulary (SYNTHETIC_TEST["out_of_vocabulary"], made by the generator in another process
+# through st_lp's discovery extension parameters): effect -> (site, feature, sign of its coefficient). The test
+# pattern is repeated twice (16.8 s) so that the fitted part (the first 60 %) holds a whole cycle with its
+# fast step at 6.4 s: on the 8.4 s pattern only the held-out part has the step, and quadratic damping is then
+# seen at one ramp speed only, where it cannot be told from viscous or Coulomb friction; at 12 s the
+# position-dependent friction came out as a lift-dependent load ((y/stroke)^2, -1572 N: the same size).
+OUT_OF_VOCABULARY = {
+    "quadratic_damping": ("rod force balance", "v|v|", -1.0),
+    "position_dependent_friction": ("rod force balance", "sgn(v) y/stroke", -1.0),
+    "pressure_dependent_leakage": ("piston (both chamber continuities)", "sqrt|p1 - p2|", -1.0),
+}
+OOV_DURATION_S = 16.8
+
+
+@pytest.fixture(scope="module")
+def out_of_vocabulary_cases(tmp_path_factory):
+    """One generator call for every out-of-vocabulary case, each diagnosed with --discover."""
+    tmp = tmp_path_factory.mktemp("oov")
+    args = [sys.executable, "-m", "sims.diagnose.synth", "--duration", str(OOV_DURATION_S)]
+    for k, effect in enumerate(sorted(OUT_OF_VOCABULARY)):
+        args += ["--seed", str(61 + k), "--effect", effect, "--out", str(tmp / effect)]
+    subprocess.run(args, check=True, capture_output=True)
+    out = {}
+    for effect in OUT_OF_VOCABULARY:
+        r = diagnose([str(tmp / effect / "test.csv")], dt_s=DT, keep_traces=False, discover=True)
+        out[effect] = (json.loads((tmp / effect / "truth.json").read_text()), r)
+    return out
+
+
+@pytest.mark.parametrize("effect", sorted(OUT_OF_VOCABULARY))
+def test_out_of_vocabulary_effect_is_discovered_in_its_equation(out_of_vocabulary_cases, effect):
+    """No named effect explains it (`unexplained`); discovery writes a term in the right equation, on the right
+    state (feature), with the sign of the hidden effect and within 30 % of its size, which removes at least
+    half of the held-out position error above the noise; at most three terms in all."""
+    truth, r = out_of_vocabulary_cases[effect]
+    site, feature, sign = OUT_OF_VOCABULARY[effect]
+    d = r["discovery"]
+    lines = "\n".join(t["expression"] for t in d["terms"]) + f"\ntrail {d['trail']}"
+    assert r["cause"] == "unexplained", r["checks"]
+    at_site = [t for t in d["terms"] if t["site"] == site]
+    assert at_site, lines
+    found = {x["feature"]: x for x in at_site[0]["terms"]}
+    assert feature in found, lines
+    hidden = [v for n, v in truth["overrides"].items() if n in found[feature]["parameter"]][0]
+    assert np.sign(found[feature]["coefficient"]) == sign == np.sign(hidden), lines
+    assert found[feature]["coefficient"] == pytest.approx(hidden, rel=0.3), lines
+    assert d["heldout_channels"]["position_m"]["excess_removed"] >= 0.5, lines
+    assert sum(len(t["terms"]) for t in d["terms"]) <= 3
+    assert d["heldout_score"]["after"] <= d["heldout_score"]["before"] - 50.0
+    assert at_site[0]["extension"]["usable"] and found[feature]["parameter"][0] in r["override"]
 
 
 def test_cli_json_out_and_override(tmp_path, capsys):

@@ -42,7 +42,8 @@ KEEP_MARGIN = 50.0        # held-out score units, as the verdict's SCORE_MARGIN
 GN_ITERATIONS = 3         # Gauss-Newton refits of the chosen terms with the simulator
 LINE_SEARCH = (1.0, 0.5, 0.2)  # fractions of each Gauss-Newton step simulated (one batched call)
 STEP_LENGTHS = (1.0, 0.3)  # fractions of each candidate's first linear step simulated in the selection
-GRID_SCALES = (4.0, 16.0, 64.0)  # balance columns alone at +- these many scale units (selection)
+GRID_SCALES = (3.0, 10.0, 30.0, 100.0)  # balance columns alone at +- these many scale units (selection)
+PROFILE_STEPS = 2         # linear knob steps after a balance column's best grid point (each one batched call)
 TRIES_PER_STEP = 2        # candidates refitted and scored on the held-out part before selection stops
 
 SENSOR_FEATURES = {
@@ -100,8 +101,11 @@ class _Columns:
         for site_name, site in sites.items():
             if site.get("kind") == "balance":
                 for feature, spec in site["features"].items():
-                    self.cols.append({"site": site_name, "feature": feature, "kind": "balance",
-                                      "row": names.index(spec["parameter"]), "scale": spec["scale"], **spec})
+                    # one extension parameter, or several moved together (a flow across the piston: out of one
+                    # chamber's continuity and into the other's)
+                    params = (spec["parameter"],) if isinstance(spec["parameter"], str) else tuple(spec["parameter"])
+                    self.cols.append({"site": site_name, "feature": feature, "kind": "balance", **spec, "parameters": params,
+                                      "rows": [names.index(n) for n in params], "scale": spec["scale"]})
             else:
                 for feature in site["features"]:
                     self.cols.append({"site": site_name, "feature": feature, "kind": "sensor", "scale": 1.0,
@@ -113,6 +117,7 @@ class _Columns:
         for k in baseline_knobs:
             self.knobs.append(len(self.cols))
             self.cols.append({"site": "baseline", "feature": k.name, "kind": "baseline", "row": names.index(k.name),
+                              "rows": [names.index(k.name)],
                               "scale": 0.1 * k.unit, "prior_centre": k.start, "prior_sd": k.unit})
         self.candidates = [i for i, c in enumerate(self.cols) if c["kind"] != "baseline"]
 
@@ -127,14 +132,23 @@ class _Columns:
         for i, v in theta.items():
             c = self.cols[i]
             if c["kind"] != "sensor":
-                P[c["row"]] = self.base[c["row"]] + v
+                for row in c["rows"]:
+                    P[row] = self.base[row] + v
         return np.clip(P, self.lo, self.hi)
+
+
+def _sensor_column(test, y, ev, c: dict, s: int) -> np.ndarray:
+    """One sensor feature of set s's own trace at every simulated sample (y_mid: the fitted part's centre)."""
+    state = y[s, ev.out_index[c["state"]], :]
+    on_fit = state[test.fit_mask[: y.shape[2]]]  # the same centre in both parts
+    y_mid = 0.5 * (float(np.min(on_fit)) + float(np.max(on_fit))) if on_fit.size else float(np.mean(state))
+    return _sensor_features(state, test.time_s[: y.shape[2]], y_mid)[c["feature"]]
 
 
 def _rows(ev, tests, P: np.ndarray, part: str, cols: _Columns, theta_sets: list[dict]):
     """Normalised residual rows (n_sets, n_rows) of the parameter columns P with each set's sensor
-    corrections, the sensor feature columns (n_sets, n_rows, n_cols: 0 for balance columns), the failed mask
-    and the rows' channel labels."""
+    corrections, the sensor feature columns of the first set (n_rows, n_cols: 0 for the other columns),
+    the failed mask and the rows' channel labels."""
     n = P.shape[1]
     sims = ev.simulate(P, part)
     R, F, labels = [], [], []
@@ -147,28 +161,23 @@ def _rows(ev, tests, P: np.ndarray, part: str, cols: _Columns, theta_sets: list[
             continue
         failed |= bad
         for col, meas in test.channels.items():
-            out = y[:, ev.out_index[ev.channels[col]], :]
-            r = out - meas[: y.shape[2]][None, :]
-            feats = np.zeros((n, y.shape[2], len(cols.cols)))
-            for j, c in enumerate(cols.cols):
-                if c["kind"] != "sensor" or c["channel"] != col:
-                    continue
-                state = y[:, ev.out_index[c["state"]], :]
-                for s in range(n):
-                    on_fit = state[s][test.fit_mask[: y.shape[2]]]  # the centre of the fitted part in both parts
-                    y_mid = 0.5 * (float(np.min(on_fit)) + float(np.max(on_fit))) if on_fit.size else float(np.mean(state[s]))
-                    feats[s, :, j] = _sensor_features(state[s], test.time_s[: y.shape[2]], y_mid)[c["feature"]]
+            r = y[:, ev.out_index[ev.channels[col]], :] - meas[: y.shape[2]][None, :]
             for s, theta in enumerate(theta_sets):
                 for j, v in theta.items():
-                    if cols.cols[j]["kind"] == "sensor":
-                        r[s] += v * feats[s, :, j]
+                    c = cols.cols[j]
+                    if c["kind"] == "sensor" and c["channel"] == col:
+                        r[s] += v * _sensor_column(test, y, ev, c, s)
+            feats = np.zeros((int(mask.sum()), len(cols.cols)))
+            for j, c in enumerate(cols.cols):
+                if c["kind"] == "sensor" and c["channel"] == col:
+                    feats[:, j] = _sensor_column(test, y, ev, c, 0)[mask] / test.sigma[col]
             r = r[:, mask] / test.sigma[col]
             r[bad] = FAILED_RESIDUAL
             r[~np.isfinite(r)] = FAILED_RESIDUAL
             R.append(r)
-            F.append(feats[:, mask, :] / test.sigma[col])
+            F.append(feats)
             labels += [col] * int(mask.sum())
-    return np.concatenate(R, axis=1), np.concatenate(F, axis=1), failed, np.array(labels)
+    return np.concatenate(R, axis=1), np.concatenate(F, axis=0), failed, np.array(labels)
 
 
 def _score(z: np.ndarray, k: int) -> tuple[float, float]:
@@ -202,7 +211,7 @@ class _Search:
                 s = 1 + sim.index(i)
                 J[:, k] = 0.0 if failed[s] else (R[s] - r0) / c["scale"]
             else:
-                J[:, k] = F[0, :, i]
+                J[:, k] = F[:, i]
         Jp = np.zeros((len(self.cols.knobs), len(which)))
         for k, i in enumerate(which):
             if i in self.cols.knobs:
@@ -266,6 +275,8 @@ def discover(ev, tests: list, start: np.ndarray, sites: dict, best_named: dict |
     chosen: list[int] = []
     sds = np.zeros(0)
     trail = []
+    steps = []
+    design = {i: cols.cols[i]["prior_centre"] - start[cols.cols[i]["row"]] for i in cols.knobs}
     for _step in range(MAX_TERMS):
         others = [i for i in cols.candidates if i not in chosen]
         fixed = chosen + cols.knobs
@@ -285,18 +296,73 @@ def discover(ev, tests: list, start: np.ndarray, sites: dict, best_named: dict |
                 trials.append({**theta, **{j: theta.get(j, 0.0) + a * d for j, d in zip(cand, delta)}})
                 owners.append(i)
             if cols.cols[i]["kind"] == "balance":
-                for g in GRID_SCALES:
-                    for sign in (1.0, -1.0):
-                        trials.append({**theta, i: sign * g * cols.cols[i]["scale"]})
-                        owners.append(i)
+                # around the current model, and at the first step also around the design values of the
+                # baseline knobs: a calibration that absorbed part of a large hidden effect can make the
+                # effect's own magnitude look worse than a wrong term (as the screen's grid, bic_scan)
+                for around in ([theta, design] if not chosen else [theta]):
+                    for g in GRID_SCALES:
+                        for sign in (1.0, -1.0):
+                            trials.append({**around, i: sign * g * cols.cols[i]["scale"]})
+                            owners.append(i)
         if trials:
-            costs = search.fit_costs(trials)
+            R, _F, failed, _l = search.evaluate(trials, "fit")
+            costs = np.where(failed, np.inf, np.mean(R ** 2, axis=1))
+            # the best grid point of each balance column and sign with the baseline knobs re-solved for it
+            # (one linear step with the knobs' sensitivities at the current model, simulated): a term alone,
+            # the knobs left where a calibration without it put them, can look worse than no term at all
+            knob_cols = slice(len(chosen), len(fixed))
+            Jk = J[:, knob_cols]
+            pick = {}
+            for n_, (c_, i, t_) in enumerate(zip(costs, owners, trials)):
+                if cols.cols[i]["kind"] == "balance" and np.isfinite(c_):
+                    key = (i, any(j in t_ and j not in theta for j in cols.knobs))  # around the current / design knobs
+                    if key not in pick or c_ < costs[pick[key]]:
+                        pick[key] = n_
+            batch = [(i, trials[n_], R[n_]) for (i, _a), n_ in pick.items()]
+            del R
+            for _it in range(PROFILE_STEPS):
+                profiled = []
+                for i, t_, r_ in batch:
+                    dk = _lstsq(Jk, np.concatenate([r_, cols.prior_rows(t_)]))
+                    profiled.append({**t_, **{j: t_.get(j, 0.0) + d for j, d in zip(cols.knobs, dk)}})
+                if not profiled:
+                    break
+                Rp, _F, failed_p, _l = search.evaluate(profiled, "fit")
+                cp = np.where(failed_p, np.inf, np.mean(Rp ** 2, axis=1))
+                trials += profiled
+                owners += [i for i, _t, _r in batch]
+                costs = np.concatenate([costs, cp])
+                batch = [(i, t_, Rp[k]) for k, (i, _t0, _r) in enumerate(batch) for t_ in [profiled[k]] if np.isfinite(cp[k])]
+                del Rp
             best_of = {}
             for c_, i, t_ in zip(costs, owners, trials):
                 if i not in best_of or c_ < best_of[i][0]:
                     best_of[i] = (float(c_), t_)
+            # each balance column's grid refined once: the vertex of a parabola in log-magnitude through its
+            # best grid point and its two neighbours (one more batched call)
+            grid = {}
+            for c_, i, t_ in zip(costs, owners, trials):
+                if cols.cols[i]["kind"] == "balance" and set(t_) == set(theta) | {i} and i not in theta and all(
+                        t_.get(j) == v for j, v in theta.items()):
+                    grid.setdefault(i, {})[t_[i]] = float(c_)
+            refined = []
+            for i, pts in grid.items():
+                for sign in (1.0, -1.0):
+                    mags = sorted(abs(v) for v in pts if np.sign(v) == sign)
+                    cs = [pts[sign * m] for m in mags]
+                    k = int(np.argmin(cs))
+                    if 0 < k < len(mags) - 1 and np.isfinite(cs[k - 1] + cs[k] + cs[k + 1]):
+                        u = np.log(mags[k - 1: k + 2])
+                        a2, a1, _a0 = np.polyfit(u, cs[k - 1: k + 2], 2)
+                        if a2 > 0:
+                            refined.append((i, {**theta, i: sign * float(np.exp(np.clip(-a1 / (2 * a2), u[0], u[2])))}))
+            if refined:
+                for c_, (i, t_) in zip(search.fit_costs([t_ for _i, t_ in refined]), refined):
+                    if c_ < best_of[i][0]:
+                        best_of[i] = (float(c_), t_)
             ranked += [(c_, i, t_) for i, (c_, t_) in best_of.items()]
         ranked.sort(key=lambda x: x[0])
+        steps.append([{"site": cols.cols[i]["site"], "feature": cols.cols[i]["feature"], "fit_cost": c_} for c_, i, _t in ranked[:6]])
         kept = False
         for cost_step, i, t_start in ranked[:TRIES_PER_STEP]:
             trial_chosen = chosen + [i]
@@ -312,8 +378,19 @@ def discover(ev, tests: list, start: np.ndarray, sites: dict, best_named: dict |
                 break
         if not kept:
             break
+        # backward: a term chosen earlier that no longer pays for itself with the new one is dropped
+        for i in list(chosen[:-1]):
+            rest = [j for j in chosen if j != i]
+            t_rest, sd_rest, _cost = _refit(search, {j: v for j, v in theta.items() if j != i}, rest)
+            R_h, _F, failed, _l = search.evaluate([t_rest], "heldout")
+            score_rest, _j = _score(R_h[0], len(rest))
+            dropped = bool(not failed[0] and score_rest - score_now < KEEP_MARGIN)
+            trail.append({"site": cols.cols[i]["site"], "feature": cols.cols[i]["feature"], "backward": True,
+                          "heldout_score_gain": float(score_rest - score_now), "kept": not dropped, "failed": bool(failed[0])})
+            if dropped:
+                theta, chosen, sds, score_now = t_rest, rest, sd_rest, score_rest
 
-    out = {"terms": [], "trail": trail, "max_terms": MAX_TERMS, "failed_variants": search.failed,
+    out = {"terms": [], "trail": trail, "ranked": steps, "max_terms": MAX_TERMS, "failed_variants": search.failed,
            "heldout_score": {"before": float(score0), "after": float(score_now)}}
     if best_named is not None:
         out["best_named"] = best_named
@@ -348,8 +425,8 @@ def _write_term(site_name: str, site: dict, items: list, cols: _Columns, channel
     for i, value, sd in items:
         c = cols.cols[i]
         if c["kind"] == "balance":
-            unit = table.by_name[c["parameter"]].unit
-            terms.append({"feature": c["feature"], "meaning": c["meaning"], "symbol": c["symbol"], "parameter": c["parameter"],
+            unit = table.by_name[c["parameters"][0]].unit
+            terms.append({"feature": c["feature"], "meaning": c["meaning"], "symbol": c["symbol"], "parameter": list(c["parameters"]),
                           "coefficient": float(value), "sd": sd, "unit": unit})
         else:
             terms.append({"feature": c["feature"], "meaning": SENSOR_FEATURES[c["feature"]],
@@ -363,8 +440,8 @@ def _write_term(site_name: str, site: dict, items: list, cols: _Columns, channel
         signs = {t["feature"]: float(np.sign(t["coefficient"])) for t in terms}
         resembles = site["resembles"](signs) if callable(site.get("resembles")) else site.get("resembles", "")
         channel = site.get("channel", "position_m")
-        extension = {"usable": True, "parameters": {t["parameter"]: t["coefficient"] for t in terms},
-                     "note": "the extension parameters " + ", ".join(t["parameter"] for t in terms)
+        extension = {"usable": True, "parameters": {n: t["coefficient"] for t in terms for n in t["parameter"]},
+                     "note": "the extension parameters " + ", ".join(n for t in terms for n in t["parameter"])
                              + " in override.yaml (a campaign includes it)"}
     else:
         resembles = _sensor_resembles([t["feature"] for t in terms], site, {t["feature"]: np.sign(t["coefficient"]) for t in terms})

@@ -27,12 +27,17 @@ CANDIDATES = {
     "coulomb_friction": {"friction_coulomb_rod_n": dict(start=150.0, lo=0.0, hi=2e4, scale=300.0)},
     "coulomb_friction@spool": {"friction_coulomb_spool_n": dict(start=1.0, lo=0.0, hi=500.0, scale=2.0)},
     "stiction": {"friction_breakaway_rod_n": dict(start=150.0, lo=150.0, hi=4e4, scale=300.0)},
+    # break-away above sliding friction on the servo spool (its Coulomb level stays at the design 1 N)
+    "stiction@spool": {"friction_breakaway_spool_n": dict(start=1.0, lo=1.0, hi=1000.0, scale=2.0)},
     "spool_deadband": {"spool_overlap_m": dict(start=0.0, lo=0.0, hi=2e-3, scale=1e-4)},
     "internal_leakage": {"piston_leakage_m3_s_pa": dict(start=0.0, lo=0.0, hi=1e-8, scale=2e-11)},
     "internal_leakage@spool": {"spool_clearance_conductance_m3_s_pa": dict(start=4e-12, lo=0.0, hi=1e-9, scale=1e-11)},
     "decalibration": {"ih_zero_offset_pa": dict(start=0.0, lo=-1e5, hi=1e5, scale=5e3),
                       "ih_span_factor": dict(start=1.0, lo=0.5, hi=1.5, scale=0.05),
                       "lvdt_offset_m": dict(start=0.0, lo=-0.01, hi=0.01, scale=5e-4)},
+    # the LVDT alone out of calibration: its zero and its span (measured = span x position + offset)
+    "decalibration@lvdt": {"lvdt_offset_m": dict(start=0.0, lo=-0.01, hi=0.01, scale=5e-4),
+                           "lvdt_span_factor": dict(start=1.0, lo=0.5, hi=1.5, scale=0.01)},
     "sensor_lag": {"lvdt_time_constant_s": dict(start=0.0, lo=0.0, hi=0.5, scale=0.01)},
     # a first-order lag of the other signal path, the command's: the I/H converter slower than designed
     "sensor_lag@ih_converter": {"ih_time_constant_s": dict(start=0.02, lo=0.002, hi=0.5, scale=0.01)},
@@ -52,6 +57,7 @@ TIES = {"coulomb_friction": {"friction_breakaway_rod_n": ("friction_coulomb_rod_
 # same vocabulary effect at another site of this model.
 SITES = {
     "coulomb_friction": "rod packing", "coulomb_friction@spool": "servo spool", "stiction": "rod packing",
+    "stiction@spool": "servo spool", "decalibration@lvdt": "LVDT (offset, span)",
     "spool_deadband": "servo spool metering edges", "internal_leakage": "piston seal",
     "internal_leakage@spool": "servo spool clearance", "decalibration": "I/H converter (zero, span) and LVDT (offset)",
     "sensor_lag": "LVDT (position measurement)", "sensor_lag@ih_converter": "I/H converter (command path)",
@@ -125,6 +131,19 @@ BALANCE_SITES = {
             "v_s": {"parameter": "extra_spool_force_v_n_s_m", "scale": 50.0, "symbol": "v_s", "meaning": "a viscous force"},
             "x_s": {"parameter": "extra_spool_force_x_n_m", "scale": 2000.0, "symbol": "x_s", "meaning": "a spring force"},
         }},
+    "piston (both chamber continuities)": {
+        "kind": "balance", "reading": "flow across the piston", "channel": "position_m", "resembles": _chamber_resembles,
+        "equation": "Merritt eq. 2-37 of both chambers: a flow q_x out of the cap chamber's continuity and into the rod chamber's "
+                    "(extra inflows theta phi(p1 - p2) and theta phi(p2 - p1): theta < 0 is a leak from the higher pressure)",
+        "features": {
+            "p1 - p2": {"parameter": ("extra_cap_flow_dp_m3_s_pa", "extra_rod_flow_dp_m3_s_pa"), "scale": 2.0e-11,
+                        "symbol": "(p1 - p2)", "meaning": "a laminar leak across the piston"},
+            "sqrt|p1 - p2|": {"parameter": ("extra_cap_flow_sqrt_dp_m3_s_pa05", "extra_rod_flow_sqrt_dp_m3_s_pa05"), "scale": 1.0e-8,
+                              "symbol": "sgn(p1 - p2) sqrt|p1 - p2|", "meaning": "an orifice-like leak across the piston"},
+            "y sqrt|p1 - p2|": {"parameter": ("extra_cap_flow_x_sqrt_dp_m3_s_pa05", "extra_rod_flow_x_sqrt_dp_m3_s_pa05"),
+                                "scale": 2.0e-8, "symbol": "(y/stroke) sgn(p1 - p2) sqrt|p1 - p2|",
+                                "meaning": "a position-dependent orifice-like leak across the piston"},
+        }},
     "cap chamber continuity": {
         "kind": "balance", "reading": "cap-chamber inflow", "channel": "position_m", "resembles": _chamber_resembles,
         "equation": "Merritt eq. 2-37: V1/beta p1' = q_A - q_dump - C (p1 - p2) - A1 y' + extra cap-chamber inflow",
@@ -190,6 +209,8 @@ SYNTHETIC_TEST = {
         "coulomb_friction": {"friction_coulomb_rod_n": (600.0, 3000.0)},
         "coulomb_friction@spool": {"friction_coulomb_spool_n": (3.0, 8.0)},
         "stiction": {"friction_breakaway_rod_n": (1200.0, 2200.0)},  # above ~2500 N the rod stick-slips (docs/diagnose)
+        "stiction@spool": {"friction_breakaway_spool_n": (4.0, 12.0)},
+        "decalibration@lvdt": {"lvdt_offset_m": (-1e-3, 1e-3), "lvdt_span_factor": (1.02, 1.06)},
         "spool_deadband": {"spool_overlap_m": (1.0e-4, 6.0e-4)},
         "internal_leakage": {"piston_leakage_m3_s_pa": (2.0e-11, 1.5e-9)},
         "internal_leakage@spool": {"spool_clearance_conductance_m3_s_pa": (4.0e-11, 5.0e-10)},
@@ -212,7 +233,7 @@ SYNTHETIC_TEST = {
         "position_dependent_friction": {"extra_rod_force_sgn_v_x_n": (-2500.0, -1500.0)},
         # an orifice-like leak across the piston (a scored seal: q = k sgn(dp) sqrt|dp|, the conductance falls
         # with pressure), the same flow out of the cap chamber and into the rod chamber
-        "pressure_dependent_leakage": {"extra_cap_flow_sqrt_dp_m3_s_pa05": (-2.0e-7, -1.0e-7)},
+        "pressure_dependent_leakage": {"extra_cap_flow_sqrt_dp_m3_s_pa05": (-5.0e-8, -2.5e-8)},
     },
     # the out-of-vocabulary effects' dependent parameters: name -> {dependent: (drawn parameter, factor)}
     "out_of_vocabulary_ties": {"pressure_dependent_leakage": {"extra_rod_flow_sqrt_dp_m3_s_pa05": ("extra_cap_flow_sqrt_dp_m3_s_pa05", 1.0)}},
