@@ -13,19 +13,24 @@ The sites are the model's declaration (``DiagnosisSetup.discovery_sites``), of t
   ``sims/models/st_lp/rhs.py``, the ``extra_*`` rows of its ``parameters.csv``). It enters the dynamics,
   so the fit is a Gauss-Newton one with the simulator.
 
-Forward selection over all (site, feature) columns at once, at most ``MAX_TERMS`` terms in all:
+Forward selection over all (site, feature) columns at once, at most ``MAX_TERMS`` terms in all, the model's
+baseline knobs refitted with every term under their Gaussian priors:
 
-1. sensitivities at the current model: the balance columns by simulating each extension parameter
-   perturbed by its scale (one vectorised kernel call for all of them, the fitted part only), the sensor
-   columns analytically (phi / noise sd on that channel's rows);
-2. the column that lowers the fitted part's chi^2 most, with the terms already chosen refitted linearly, is
-   the next term;
-3. all chosen terms are refitted by Gauss-Newton with the simulator (finite-difference Jacobian of the
-   balance terms in one call per iteration, the step simulated at ``LINE_SEARCH`` of its length in one
-   more call, at most ``GN_ITERATIONS``);
-4. the term is **kept only if the held-out score** N ln J + k ln N (all channels, J the mean squared
+1. sensitivities at the current model: the balance columns and the baseline knobs by simulating each
+   perturbed by its scale (one vectorised kernel call, the fitted part only), the sensor columns
+   analytically (phi / noise sd on that channel's rows);
+2. every column's candidate steps, simulated in a few batched calls and ranked by the fitted part's real
+   chi^2: its linear least-squares step with the chosen terms and the knobs (at ``STEP_LENGTHS``), and for a
+   balance column a signed magnitude grid (``GRID_SCALES``; at the first step also around the knobs' design
+   values), refined at a log-parabola's vertex, its best points with the knobs re-solved
+   (``PROFILE_STEPS``);
+3. the best ``TRIES_PER_STEP`` columns in turn are refitted with the chosen terms and the knobs by
+   Gauss-Newton with the simulator (finite-difference Jacobian in one call per iteration, the step
+   simulated at ``LINE_SEARCH`` of its length in one more, at most ``GN_ITERATIONS``);
+4. a term is **kept only if the held-out score** N ln J + k ln N (all channels, J the mean squared
    normalised residual, k the number of terms: the verdict's score) **falls by at least** ``KEEP_MARGIN``;
-   otherwise selection stops.
+   then each earlier term is refitted away once and dropped if it no longer pays for itself (backward
+   elimination). Selection stops at the first step whose tries all fail to pay.
 
 Coefficient sds come from the Gauss-Newton Jacobian, (J^T J)^-1 scaled by the reduced chi^2 when above 1;
 the residuals are not white, so they are lower bounds. A variant whose integration failed is counted in
@@ -53,7 +58,7 @@ SENSOR_FEATURES = {
     "square": "a quadratic non-linearity: theta (y - y_mid)^2",
     "cube": "a cubic non-linearity: theta (y - y_mid)^3",
 }
-FEATURES = SENSOR_FEATURES  # the sensor library (the balance features are the model's declaration)
+
 
 
 def _sensor_features(y: np.ndarray, time_s: np.ndarray, y_mid: float) -> dict:
@@ -110,7 +115,6 @@ class _Columns:
                 for feature in site["features"]:
                     self.cols.append({"site": site_name, "feature": feature, "kind": "sensor", "scale": 1.0,
                                       "channel": site["channel"], "state": site["state"]})
-        self.balance = [i for i, c in enumerate(self.cols) if c["kind"] == "balance"]
         # the baseline knobs are refitted with every term, under their Gaussian priors (as a candidate's fit
         # frees them): a calibration that absorbed part of the hidden effect is not left for the terms to undo
         self.knobs = []
@@ -269,7 +273,7 @@ def discover(ev, tests: list, start: np.ndarray, sites: dict, best_named: dict |
     cols = _Columns(ev, sites, start, baseline_knobs)
     search = _Search(ev, tests, cols)
     R_h, _F, _f, held_labels = search.evaluate([{}], "heldout")
-    score0, j0 = _score(R_h[0], 0)
+    score0, _j0 = _score(R_h[0], 0)
     score_now = score0
     theta: dict = {}
     chosen: list[int] = []
@@ -398,6 +402,12 @@ def discover(ev, tests: list, start: np.ndarray, sites: dict, best_named: dict |
             out["heldout_score"]["best_named"] = float(best_named["score"])
     if not chosen:
         return out
+    # the coefficients as the simulation used them (params() clips to the table's range): what the override holds
+    for i in list(theta):
+        c = cols.cols[i]
+        if c["kind"] != "sensor":
+            row = c["rows"][0]
+            theta[i] = float(np.clip(start[row] + theta[i], cols.lo[row], cols.hi[row]) - start[row])
     # per-channel held-out figures: the start model and the corrected one (one call)
     R_both, _F, _f, _l = search.evaluate([{}, theta], "heldout")
     channels = {}
