@@ -40,6 +40,14 @@ settings, t_end, out, col)`` over its own accumulator rows ``acc`` (after the tr
 ``window_extremes``). Only a hooks.py that declares ``N_EXTRA_ACCUMULATORS`` gets these calls rendered:
 every other kernel's source stays byte for byte what it was.
 
+Optional, for a model whose inputs switch on a state crossing, not at a time known beforehand (camless:
+the valve commands switch with the crank angle): ``next_state_event(blk, lane, stride, t, s)``, the time
+[s] (> t, +inf for none) the lane's next step must not go past, predicted from the state s at t. It is
+called at every plan and lowers the lane's next event, so a step lands on it as on a time event (and
+keeps its proposal). The model makes the switch itself at the end of the accepted step (its rhs reads
+a latched value from its own rows, which its ``extra_update`` sets), so no step integrates across it.
+Rendered only for a hooks.py that defines ``next_state_event``.
+
 The loop (per block of lanes, blocks in parallel with ``prange``; bitwise independent of the block
 size, the variant order and the thread count because a lane's arithmetic never reads another lane):
 
@@ -95,7 +103,7 @@ from .hooks import (
     FAULT_ROWS, N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, STATE_SCALE, command_delay, derive, initial_state,
     monitor, numerically_sound, outputs, project, rhs, w_factor, w_solve,
 )
-<<EXTRA_IMPORT>>
+<<EXTRA_IMPORT>><<STATE_EVENT_IMPORT>>
 METHOD = "<<METHOD>>"  # sims.core.rosenbrock; its transformed coefficients are written out in _attempt
 STAGES = <<N_STAGES>>
 GAMMA = <<GAMMA>>
@@ -202,7 +210,7 @@ def _plan(blk, o, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events):
         _linear(blk, ROW_CH + 2, o, sup_t, sup_v, t, ev, 0.0)
         _linear(blk, ROW_CH + 4, o, dmp_t, dmp_v, t, ev, 0.0)
         _linear(blk, ROW_CH + 6, o, cmd_t, cmd_v, t, ev, 0.0)
-    t1 = t + h
+<<STATE_EVENT>>    t1 = t + h
     if t + LAND_MARGIN * h >= ev:
         t1 = ev
     _set_end(blk, o, t1)
@@ -512,6 +520,21 @@ EXTRA_METRIC_CALLS = {  # rendered only for a hooks.py that declares N_EXTRA_ACC
 }
 
 
+STATE_EVENT_CALLS = {  # rendered only for a hooks.py that defines next_state_event (module docstring)
+    "STATE_EVENT_IMPORT": "from .hooks import next_state_event\n",
+    "STATE_EVENT": "    ev = min(ev, next_state_event(blk, o, W, t, _load(blk, ROW_STATE, o)))\n"
+                   "    blk[ROW_EVENT * W + o] = ev\n",
+}
+
+
+def has_state_events(hooks_file: Path) -> bool:
+    """True if a model's hooks.py defines ``next_state_event`` (read without importing it)."""
+    if not hooks_file.exists():
+        return False
+    tree = ast.parse(hooks_file.read_text())
+    return any(isinstance(node, ast.FunctionDef) and node.name == "next_state_event" for node in tree.body)
+
+
 def has_extra_metrics(hooks_file: Path) -> bool:
     """True if a model's hooks.py declares ``N_EXTRA_ACCUMULATORS`` (read without importing it)."""
     if not hooks_file.exists():
@@ -521,9 +544,10 @@ def has_extra_metrics(hooks_file: Path) -> bool:
                for node in tree.body)
 
 
-def render(model: str, n_states: int, method: str = KERNEL_METHOD, extra_metrics: bool = False) -> str:
+def render(model: str, n_states: int, method: str = KERNEL_METHOD, extra_metrics: bool = False,
+           state_events: bool = False) -> str:
     """Source of ``sims/models/<model>/kernel.py`` for a model with ``n_states`` states (``extra_metrics``:
-    with the calls of the model's own metric hooks)."""
+    with the calls of the model's own metric hooks; ``state_events``: with its next_state_event)."""
     n = n_states
     tableau = METHODS[method]
     stages, err_lines, plan_lines = _stages_source(tableau, n)
@@ -552,6 +576,7 @@ def render(model: str, n_states: int, method: str = KERNEL_METHOD, extra_metrics
         "STROKE": "STROKE_ROW",
     }
     parts.update({key: (call if extra_metrics else "") for key, call in EXTRA_METRIC_CALLS.items()})
+    parts.update({key: (call if state_events else "") for key, call in STATE_EVENT_CALLS.items()})
     for key, value in parts.items():
         src = src.replace(f"<<{key}>>", value)
     src = src.replace("from .hooks import (\n", "from .hooks import (\n    COMMAND_OUTPUT, STROKE_ROW,\n", 1)
@@ -596,8 +621,9 @@ def load_kernel(package: str) -> ModuleType:
     method = os.environ.get("SIMS_KERNEL_METHOD", KERNEL_METHOD)  # another tableau only to compare methods
     if method not in METHODS:
         raise SystemExit(f"SIMS_KERNEL_METHOD={method}: not one of {', '.join(METHODS)}")
-    src = render(model, _state_count(MODELS_ROOT / model / "rhs.py"), method,
-                 has_extra_metrics(MODELS_ROOT / model / "hooks.py"))
+    hooks = MODELS_ROOT / model / "hooks.py"
+    src = render(model, _state_count(MODELS_ROOT / model / "rhs.py"), method, has_extra_metrics(hooks),
+                 has_state_events(hooks))
     path = kernel_path(model)
     if not (path.exists() and path.read_text() == src):
         try:
@@ -623,7 +649,8 @@ def main(argv=None) -> int:
     """Render every generated kernel, to read one (imports render them anyway)."""
     method = os.environ.get("SIMS_KERNEL_METHOD", KERNEL_METHOD)
     for model, n in generated_models().items():
-        src = render(model, n, method, has_extra_metrics(MODELS_ROOT / model / "hooks.py"))
+        hooks = MODELS_ROOT / model / "hooks.py"
+        src = render(model, n, method, has_extra_metrics(hooks), has_state_events(hooks))
         atomic_write_bytes(kernel_path(model), src.encode())
         print(f"wrote {kernel_path(model)} ({method})")
     return 0

@@ -6,7 +6,8 @@ inertia, friction and load (speed is a state), firing order 1-3-4-2.
 Per engine valve (intake and exhaust of each cylinder): 4/3 directional
 valve with its response time -> double-acting cylinder (eqs. 4-7) -> valve
 with return spring and preload (eq. 3), switched open-loop from the measured
-crank angle.
+crank angle. The integration is the shared block loop's (sims.core.block_loop), one lane per
+(variant, actuator): hooks.py and model.py.
 """
 from ..registry import declare_model
 from . import metrics, model, profiles
@@ -15,7 +16,6 @@ MODEL = declare_model(
     __name__,
     description="camless engine: hydraulic valve actuators on a 1- or 4-cylinder SI engine (seed 001)",
     default_dt_s=1e-5,
-    error_control=False,
     variant_steps_per_s=1.5e6,  # measured with 64 variants (the run-time estimate of sims.guards)
     metrics=metrics.METRICS,
     profiles=profiles,

@@ -1,28 +1,35 @@
-"""Right-hand side of ``camless``: the engine and its hydraulic valve actuators as one ODE system.
+"""Right-hand side of ``camless``: the engine and one of its hydraulic valve actuators, one lane of the block loop.
 
-States of one variant (SI units, gauge pressures)::
+States of one lane (SI units, gauge pressures)::
 
     engine      theta [rad] crank angle (cylinder 1's cycle angle = theta, unwrapped), omega [rad/s]
-    actuator a  spool [m] directional-valve spool (+ opens P->1, 2->T), p1 [Pa] opening chamber,
+    actuator    spool [m] directional-valve spool (+ opens P->1, 2->T), p1 [Pa] opening chamber,
                 p2 [Pa] closing chamber, x [m] valve lift (0 = seated, + into the cylinder), v [m/s]
 
-Eight actuators, a = 2 c + k: cylinder c = 0 ... 3 (cylinders 1 ... 4), k = 0 intake, 1 exhaust.
-Cylinders beyond ``cylinder_count`` carry no gas torque and their valves stay
-commanded closed (they are computed anyway: every lane does the same work).
+A variant is an engine with eight actuators, a = 2 c + k: cylinder c = 0 ... 3 (cylinders 1 ... 4),
+k = 0 intake, 1 exhaust. Cylinders beyond ``cylinder_count`` carry no gas torque and their valves stay
+commanded closed.
 
-The engine does not depend on the valves (the supply is an external
-constant-pressure source, so driving the valves costs the crankshaft
-nothing, and Table 1 prescribes the cylinder pressure), the valves depend on
-the engine (crank angle and speed for the activation, cylinder pressure for
-the gas force on the valve head). The kernel exploits that cascade.
+The engine does not depend on the valves (the supply is an external constant-pressure source, so
+driving the valves costs the crankshaft nothing, and Table 1 prescribes the cylinder pressure); each
+valve depends only on the engine (crank angle and speed for the activation, its cylinder's pressure for
+the gas force on the valve head). So the 42-state system of a variant splits exactly into eight
+7-state systems, one per actuator, each carrying its own copy of the engine's two states: one lane of
+the shared block loop (sims.core.block_loop) is one (variant, actuator) pair. ``model.run_kernel``
+expands the parameter matrix to eight lanes per variant (the actuator index and the operating point
+are lane input rows after the table) and reduces the lanes' metrics to the variant's; the reference
+(``model.solve_reference``) integrates the 42-state system of the variant with the same functions.
 
-Buffer layout. A variant's own rows (parameters, derived engine values,
-engine states, engine metric slots) are read as ``blk[vo + row * vs]``; each
-actuator has its own rows (a copy of every parameter it reads, its states,
-the engine inputs it needs, its metric slots) read as ``blk[ao + row * as_]``.
-The kernel uses vs = 16 lanes and as_ = 8 x 16 (all actuators of 16 variants
-side by side, one SIMD loop over 128 actuator lanes); the reference solver a
-single variant with vs = 1 and as_ = 8. Both integrate the very same functions.
+The valve command is switched by the (state) crank angle. The lane's rhs reads it from a latch row
+(``D_LATCH``), constant over a step: the block loop's steps land just past each predicted switch
+(``hooks.next_state_event``) and the latch takes the state's command at the end of every accepted
+step (``hooks.extra_update``), so no step integrates across a switch. The reference evaluates the
+command from the state inside the rhs (``valve_command``), the same function.
+
+Buffer layout (``blk[lane + row * stride]``): the parameter table's rows, the lane inputs (``L_*``),
+the engine's derived rows (``D_*``), the latch, then the actuator's rows (``AP_*`` from ``ACT0``: a
+copy of every parameter the actuator reads, so its functions take an offset ``ao = lane + ACT0 *
+stride`` and the stride).
 """
 import math
 
@@ -35,45 +42,47 @@ from ...components.orifice import orifice_flow_gain
 from ...components.spool_valve import four_way_valve_flows
 from ...components.spring import preloaded_spring_force
 from ...parameters import model_table
-from ...faults import fault_level, inverse_ramp_fixed_step
+from ...faults import fault_level, fault_rows, inverse_ramp
 from .engine import (
-    FIRING_PHASE_DEG, FIRING_RANK, TABLE1_CRANK_DEG, piston_drop, piston_force, pressure_at_angle, sin_cos, slider_crank_torque,
-    table_column, wrap_cycle_deg, wrap_positive_deg,
+    FIRING_PHASE_DEG, FIRING_RANK, TABLE1_CRANK_DEG, TABLE1_PA, piston_drop, piston_force, pressure_at_angle, sin_cos,
+    slider_crank_torque, table_column, wrap_cycle_deg, wrap_positive_deg,
 )
-
 TABLE = model_table(__package__)  # parameters.csv beside this file
 IX = TABLE.index
-N_PARAMS = len(TABLE)
+N_TABLE = len(TABLE)
 N_CYL = 4
 N_ACT = 8
 DEG = 180.0 / math.pi
+RPM = 30.0 / math.pi
 
-ENGINE_STATE_NAMES = ("crank_angle_rad", "engine_speed_rad_s")
-ACTUATOR_STATE_NAMES = ("spool_m", "p1_pa", "p2_pa", "lift_m", "velocity_m_s")
+# The lane's states, a literal tuple (the kernel generator counts it).
+STATE_NAMES = ("crank_angle_rad", "engine_speed_rad_s", "spool_m", "p1_pa", "p2_pa", "lift_m", "velocity_m_s")
+N_STATES = 7
 N_ENGINE_STATES = 2
 N_ACT_STATES = 5
 VALVE_NAMES = tuple(f"{kind}{c + 1}" for c in range(N_CYL) for kind in ("intake", "exhaust"))
-STATE_NAMES = ENGINE_STATE_NAMES + tuple(f"{v}_{s}" for v in VALVE_NAMES for s in ACTUATOR_STATE_NAMES)
-N_STATES = len(STATE_NAMES)
+FAMILIES = tuple(TABLE.fault_families)
 
-# --- variant rows (after the N_PARAMS parameter rows) -----------------------------------------------
-V_COLUMN = N_PARAMS            # 8 Table 1 pressures at this throttle [Pa]
-V_SLOPE = V_COLUMN + 8         # 7 slopes between them [Pa/deg]
-V_ACTIVE = V_SLOPE + 7         # 4 cylinder-active flags
-V_INV_J = V_ACTIVE + 4
-V_DRAG = V_INV_J + 1           # cylinder_count x friction per cylinder [N m s/rad]
-V_LOAD = V_DRAG + 1            # cylinder_count x load per cylinder [N m]
-V_RATIO = V_LOAD + 1           # S / l
-V_INV_RAMP_DC = V_RATIO + 1    # decalibration ramp reciprocal
-V_THETA = V_INV_RAMP_DC + 1    # engine states
-V_OMEGA = V_THETA + 1
-V_THETA_PREV = V_OMEGA + 1     # crank angle at the start of the step (metrics interpolate in it)
-V_ACC = V_THETA_PREV + 1       # engine metric slots
-(EA_SUM_RPM, EA_N, EA_CYCLE, EA_CYCLE_T0, EA_CYC_MIN, EA_CYC_MAX, EA_RIPPLE, EA_FAILED, EA_MEASURED_CYCLES) = range(9)
-N_ENGINE_ACC = 9
-NV_ROWS = V_ACC + N_ENGINE_ACC
+# --- lane input rows (after the table; written by model.run_kernel from the profile and the lane) --------
+(L_THROTTLE, L_LOAD, L_OMEGA0, L_THETA0, L_ACTUATOR) = range(N_TABLE, N_TABLE + 5)
+N_PARAMS = N_TABLE + 5
 
-# --- actuator rows ---------------------------------------------------------------------------------
+# --- derived rows -----------------------------------------------------------------------------------------
+D_COLUMN = N_PARAMS            # 8 Table 1 pressures at this throttle [Pa]
+D_SLOPE = D_COLUMN + 8         # 7 slopes between them [Pa/deg]
+D_ACTIVE = D_SLOPE + 7         # 4 cylinder-active flags
+D_INV_J = D_ACTIVE + 4
+D_DRAG = D_INV_J + 1           # cylinder_count x friction per cylinder [N m s/rad]
+D_LOAD = D_DRAG + 1            # cylinder_count x load per cylinder [N m]
+D_RATIO = D_LOAD + 1           # S / l
+D_INV_RAMP = D_RATIO + 1       # 1 / ramp of each fault family, in table order (sims.faults.fault_rows)
+D_LATCH = D_INV_RAMP + len(FAMILIES)  # the valve command in effect (1 open, 0 closed), switched at step ends
+D_CYLINDER = D_LATCH + 1       # this lane's cylinder index c = actuator // 2
+ACT0 = D_CYLINDER + 1          # the actuator's rows (AP_*)
+FR = fault_rows(IX, TABLE.fault_families, D_INV_RAMP)
+K_DECAL = FAMILIES.index("decalibration")
+
+# --- actuator rows (from ACT0) ------------------------------------------------------------------------------
 ACT_PARAM_NAMES = (
     "supply", "tank", "gain", "travel", "overlap", "inv_tau", "clearance", "dp_t", "area1", "area2", "stroke",
     "v01", "v02", "beta", "leak", "inv_mass", "damping", "coulomb", "breakaway", "inv_vs", "inv_vreg",
@@ -85,7 +94,6 @@ ACT_PARAM_NAMES = (
     "lk_sev", "lk_onset", "lk_inv_ramp", "lk_leak",
     "clearance_piston", "is_exhaust",
 )
-A = {name: i for i, name in enumerate(ACT_PARAM_NAMES)}
 (AP_SUPPLY, AP_TANK, AP_GAIN, AP_TRAVEL, AP_OVERLAP, AP_INV_TAU, AP_CLEAR, AP_DPT, AP_A1, AP_A2, AP_STROKE,
  AP_V01, AP_V02, AP_BETA, AP_LEAK, AP_INV_M, AP_B, AP_FC, AP_FS, AP_INV_VS, AP_INV_VREG,
  AP_K, AP_F0, AP_SEAT_K, AP_SEAT_C, AP_HEAD, AP_OPEN, AP_CLOSE, AP_OPEN_LEAD, AP_CLOSE_LEAD, AP_ACTIVE,
@@ -95,14 +103,7 @@ A = {name: i for i, name in enumerate(ACT_PARAM_NAMES)}
  AP_SL_SEV, AP_SL_ONSET, AP_SL_INV_RAMP,
  AP_LK_SEV, AP_LK_ONSET, AP_LK_INV_RAMP, AP_LK_LEAK,
  AP_PISTON_CLEARANCE, AP_IS_EXHAUST) = range(len(ACT_PARAM_NAMES))
-A_STATE = len(ACT_PARAM_NAMES)          # 5 actuator states
-A_IN = A_STATE + N_ACT_STATES           # engine inputs: (measured cycle angle [deg], omega, cylinder pressure) x 2 stages
-A_ACC = A_IN + 6                        # actuator metric slots
-(AA_X_PREV, AA_V_PREV, AA_ANGLE_PREV, AA_CMD_PREV, AA_PEAK, AA_WINDOW, AA_OPENED, AA_CLOSED, AA_LIFT_MIN,
- AA_OPEN_ERR, AA_CLOSE_ERR, AA_SEAT_V, AA_INTERF, AA_POS_SINCE, AA_POS_ALARM, AA_PRS_SINCE, AA_PRS_ALARM,
- AA_CMD_T) = range(18)
-N_ACT_ACC = 18
-NA_ROWS = A_ACC + N_ACT_ACC
+N_DERIVED = ACT0 + len(ACT_PARAM_NAMES) - N_PARAMS
 
 # Outputs of one variant at one instant (traces). The first six use the names of the measured-data format
 # (sims/traces.py), for valve intake1.
@@ -116,90 +117,101 @@ OUTPUT_NAMES = (
 N_OUTPUTS = len(OUTPUT_NAMES)
 N_VALVE_OUT = 7
 OUT_VALVE0 = 9 + 4 * N_CYL
+# A lane's outputs: the variant's first OUT_VALVE0 (engine, and the lane's own valve in the places of
+# intake1's), its own valve's N_VALVE_OUT, and one slot the block loop writes its (unused) command channel to.
+N_LANE_OUTPUTS = OUT_VALVE0 + N_VALVE_OUT + 1
 
 
 @jit
-def derive(blk, vo, vs, ao0, a_step, as_, throttle, load_per_cylinder_nm, table_pa):
-    """Fill a variant's derived rows and its eight actuators' parameter rows (actuator a at ao0 + a * a_step)."""
+def derive(blk, lane, stride):
+    """Fill the lane's derived rows: the engine's, and its actuator's (``L_ACTUATOR``) parameter rows."""
     def p(i):
-        return blk[vo + i * vs]
-    col = table_column(throttle, table_pa)
+        return blk[lane + i * stride]
+
+    def put(row, value):
+        blk[lane + row * stride] = value
+    col = table_column(p(L_THROTTLE), TABLE1_PA)
     for i in range(8):
-        blk[vo + (V_COLUMN + i) * vs] = col[i]
+        put(D_COLUMN + i, col[i])
     for i in range(7):
-        blk[vo + (V_SLOPE + i) * vs] = (col[i + 1] - col[i]) / (TABLE1_CRANK_DEG[i + 1] - TABLE1_CRANK_DEG[i])
+        put(D_SLOPE + i, (col[i + 1] - col[i]) / (TABLE1_CRANK_DEG[i + 1] - TABLE1_CRANK_DEG[i]))
     n_cyl = p(IX.cylinder_count)
-    for c in range(N_CYL):
-        blk[vo + (V_ACTIVE + c) * vs] = 1.0 if FIRING_RANK[c] < n_cyl - 0.5 else 0.0
     n_active = 0.0
     for c in range(N_CYL):
-        n_active += blk[vo + (V_ACTIVE + c) * vs]
-    blk[vo + V_INV_J * vs] = 1.0 / p(IX.crank_inertia_kg_m2)
-    blk[vo + V_DRAG * vs] = n_active * p(IX.friction_per_cylinder_n_m_s)
-    blk[vo + V_LOAD * vs] = n_active * load_per_cylinder_nm
-    blk[vo + V_RATIO * vs] = p(IX.crank_radius_m) / p(IX.conrod_length_m)
-    blk[vo + V_INV_RAMP_DC * vs] = inverse_ramp_fixed_step(p(IX.fault_decalibration_ramp_s))
+        active = 1.0 if FIRING_RANK[c] < n_cyl - 0.5 else 0.0
+        put(D_ACTIVE + c, active)
+        n_active += active
+    put(D_INV_J, 1.0 / p(IX.crank_inertia_kg_m2))
+    put(D_DRAG, n_active * p(IX.friction_per_cylinder_n_m_s))
+    put(D_LOAD, n_active * p(L_LOAD))
+    put(D_RATIO, p(IX.crank_radius_m) / p(IX.conrod_length_m))
+    for k in range(len(FR)):
+        put(D_INV_RAMP + k, inverse_ramp(p(FR[k][2])))
+    put(D_LATCH, 0.0)
 
+    a = int(p(L_ACTUATOR) + 0.5)
+    c = a // 2
+    exhaust = a % 2
+    put(D_CYLINDER, float(c))
     a1, a2, _rod = piston_areas(p(IX.actuator_bore_m), p(IX.actuator_rod_diameter_m))
     travel = p(IX.spool_travel_m)
     gain = orifice_flow_gain(p(IX.orifice_discharge_coefficient), p(IX.valve_orifice_area_m2) / travel, p(IX.oil_density_kg_m3))
-    for a in range(N_ACT):
-        c = a // 2
-        exhaust = a % 2
-        ao = ao0 + a * a_step
-        blk[ao + AP_SUPPLY * as_] = p(IX.supply_pressure_pa)
-        blk[ao + AP_TANK * as_] = p(IX.tank_pressure_pa)
-        blk[ao + AP_GAIN * as_] = gain
-        blk[ao + AP_TRAVEL * as_] = travel
-        blk[ao + AP_OVERLAP * as_] = p(IX.spool_overlap_m)
-        blk[ao + AP_INV_TAU * as_] = 1.0 / p(IX.spool_time_constant_s)
-        blk[ao + AP_CLEAR * as_] = p(IX.spool_clearance_conductance_m3_s_pa)
-        blk[ao + AP_DPT * as_] = p(IX.orifice_transition_pressure_pa)
-        blk[ao + AP_A1 * as_] = a1
-        blk[ao + AP_A2 * as_] = a2
-        blk[ao + AP_STROKE * as_] = p(IX.stroke_m)
-        blk[ao + AP_V01 * as_] = p(IX.dead_volume_1_m3)
-        blk[ao + AP_V02 * as_] = p(IX.dead_volume_2_m3)
-        blk[ao + AP_BETA * as_] = p(IX.bulk_modulus_pa)
-        blk[ao + AP_LEAK * as_] = p(IX.piston_leakage_m3_s_pa)
-        blk[ao + AP_INV_M * as_] = 1.0 / p(IX.moving_mass_kg)
-        blk[ao + AP_B * as_] = p(IX.valve_damping_n_s_m)
-        blk[ao + AP_FC * as_] = p(IX.friction_coulomb_n)
-        blk[ao + AP_FS * as_] = p(IX.friction_breakaway_n)
-        blk[ao + AP_INV_VS * as_] = 1.0 / p(IX.friction_stribeck_velocity_m_s)
-        blk[ao + AP_INV_VREG * as_] = 1.0 / p(IX.friction_smoothing_velocity_m_s)
-        blk[ao + AP_K * as_] = p(IX.spring_rate_n_m)
-        blk[ao + AP_F0 * as_] = p(IX.spring_preload_n)
-        blk[ao + AP_SEAT_K * as_] = p(IX.seat_stiffness_n_m)
-        blk[ao + AP_SEAT_C * as_] = p(IX.seat_damping_n_s_m)
-        head = p(IX.exhaust_valve_head_diameter_m) if exhaust else p(IX.intake_valve_head_diameter_m)
-        blk[ao + AP_HEAD * as_] = 0.25 * math.pi * head * head
-        blk[ao + AP_OPEN * as_] = p(IX.exhaust_open_deg) if exhaust else p(IX.intake_open_deg)
-        blk[ao + AP_CLOSE * as_] = p(IX.exhaust_close_deg) if exhaust else p(IX.intake_close_deg)
-        blk[ao + AP_OPEN_LEAD * as_] = p(IX.open_lead_s)
-        blk[ao + AP_CLOSE_LEAD * as_] = p(IX.close_lead_s)
-        blk[ao + AP_ACTIVE * as_] = blk[vo + (V_ACTIVE + c) * vs]
-        blk[ao + AP_PCAV * as_] = p(IX.cavitation_pressure_pa)
-        blk[ao + AP_CAV_RATE * as_] = p(IX.cavitation_rate_1_s)
-        blk[ao + AP_CF_SEV * as_] = p(IX.fault_contamination_friction_severity)
-        blk[ao + AP_CF_ONSET * as_] = p(IX.fault_contamination_friction_onset_s)
-        blk[ao + AP_CF_INV_RAMP * as_] = inverse_ramp_fixed_step(p(IX.fault_contamination_friction_ramp_s))
-        blk[ao + AP_CF_FRICTION * as_] = p(IX.contamination_friction_factor)
-        blk[ao + AP_CF_SLOW * as_] = p(IX.contamination_spool_slowdown_factor)
-        blk[ao + AP_SS_SEV * as_] = p(IX.fault_spool_sticking_severity)
-        blk[ao + AP_SS_ONSET * as_] = p(IX.fault_spool_sticking_onset_s)
-        blk[ao + AP_SS_INV_RAMP * as_] = inverse_ramp_fixed_step(p(IX.fault_spool_sticking_ramp_s))
-        blk[ao + AP_SS_BAND * as_] = p(IX.spool_sticking_band_fraction) * travel
-        blk[ao + AP_SS_JAM * as_] = p(IX.fault_spool_sticking_jam)
-        blk[ao + AP_SL_SEV * as_] = p(IX.fault_spring_loss_severity)
-        blk[ao + AP_SL_ONSET * as_] = p(IX.fault_spring_loss_onset_s)
-        blk[ao + AP_SL_INV_RAMP * as_] = inverse_ramp_fixed_step(p(IX.fault_spring_loss_ramp_s))
-        blk[ao + AP_LK_SEV * as_] = p(IX.fault_leakage_severity)
-        blk[ao + AP_LK_ONSET * as_] = p(IX.fault_leakage_onset_s)
-        blk[ao + AP_LK_INV_RAMP * as_] = inverse_ramp_fixed_step(p(IX.fault_leakage_ramp_s))
-        blk[ao + AP_LK_LEAK * as_] = p(IX.leakage_piston_m3_s_pa)
-        blk[ao + AP_PISTON_CLEARANCE * as_] = p(IX.valve_piston_clearance_m)
-        blk[ao + AP_IS_EXHAUST * as_] = float(exhaust)
+    head = p(IX.exhaust_valve_head_diameter_m) if exhaust else p(IX.intake_valve_head_diameter_m)
+
+    def act(row, value):
+        put(ACT0 + row, value)
+    act(AP_SUPPLY, p(IX.supply_pressure_pa))
+    act(AP_TANK, p(IX.tank_pressure_pa))
+    act(AP_GAIN, gain)
+    act(AP_TRAVEL, travel)
+    act(AP_OVERLAP, p(IX.spool_overlap_m))
+    act(AP_INV_TAU, 1.0 / p(IX.spool_time_constant_s))
+    act(AP_CLEAR, p(IX.spool_clearance_conductance_m3_s_pa))
+    act(AP_DPT, p(IX.orifice_transition_pressure_pa))
+    act(AP_A1, a1)
+    act(AP_A2, a2)
+    act(AP_STROKE, p(IX.stroke_m))
+    act(AP_V01, p(IX.dead_volume_1_m3))
+    act(AP_V02, p(IX.dead_volume_2_m3))
+    act(AP_BETA, p(IX.bulk_modulus_pa))
+    act(AP_LEAK, p(IX.piston_leakage_m3_s_pa))
+    act(AP_INV_M, 1.0 / p(IX.moving_mass_kg))
+    act(AP_B, p(IX.valve_damping_n_s_m))
+    act(AP_FC, p(IX.friction_coulomb_n))
+    act(AP_FS, p(IX.friction_breakaway_n))
+    act(AP_INV_VS, 1.0 / p(IX.friction_stribeck_velocity_m_s))
+    act(AP_INV_VREG, 1.0 / p(IX.friction_smoothing_velocity_m_s))
+    act(AP_K, p(IX.spring_rate_n_m))
+    act(AP_F0, p(IX.spring_preload_n))
+    act(AP_SEAT_K, p(IX.seat_stiffness_n_m))
+    act(AP_SEAT_C, p(IX.seat_damping_n_s_m))
+    act(AP_HEAD, 0.25 * math.pi * head * head)
+    act(AP_OPEN, p(IX.exhaust_open_deg) if exhaust else p(IX.intake_open_deg))
+    act(AP_CLOSE, p(IX.exhaust_close_deg) if exhaust else p(IX.intake_close_deg))
+    act(AP_OPEN_LEAD, p(IX.open_lead_s))
+    act(AP_CLOSE_LEAD, p(IX.close_lead_s))
+    act(AP_ACTIVE, p(D_ACTIVE + c))
+    act(AP_PCAV, p(IX.cavitation_pressure_pa))
+    act(AP_CAV_RATE, p(IX.cavitation_rate_1_s))
+    act(AP_CF_SEV, p(IX.fault_contamination_friction_severity))
+    act(AP_CF_ONSET, p(IX.fault_contamination_friction_onset_s))
+    act(AP_CF_INV_RAMP, p(FR.contamination_friction[3]))
+    act(AP_CF_FRICTION, p(IX.contamination_friction_factor))
+    act(AP_CF_SLOW, p(IX.contamination_spool_slowdown_factor))
+    act(AP_SS_SEV, p(IX.fault_spool_sticking_severity))
+    act(AP_SS_ONSET, p(IX.fault_spool_sticking_onset_s))
+    act(AP_SS_INV_RAMP, p(FR.spool_sticking[3]))
+    act(AP_SS_BAND, p(IX.spool_sticking_band_fraction) * travel)
+    act(AP_SS_JAM, p(IX.fault_spool_sticking_jam))
+    act(AP_SL_SEV, p(IX.fault_spring_loss_severity))
+    act(AP_SL_ONSET, p(IX.fault_spring_loss_onset_s))
+    act(AP_SL_INV_RAMP, p(FR.spring_loss[3]))
+    act(AP_LK_SEV, p(IX.fault_leakage_severity))
+    act(AP_LK_ONSET, p(IX.fault_leakage_onset_s))
+    act(AP_LK_INV_RAMP, p(FR.leakage[3]))
+    act(AP_LK_LEAK, p(IX.leakage_piston_m3_s_pa))
+    act(AP_PISTON_CLEARANCE, p(IX.valve_piston_clearance_m))
+    act(AP_IS_EXHAUST, float(exhaust))
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -217,10 +229,10 @@ def cylinder_pressure_row(blk, vo, vs, cycle_deg):
     """Table 1 pressure [Pa] at a cycle angle, from the variant's throttle column."""
     def r(i):
         return blk[vo + i * vs]
-    return pressure_at_angle(cycle_deg, r(V_COLUMN), r(V_COLUMN + 1), r(V_COLUMN + 2), r(V_COLUMN + 3),
-                             r(V_COLUMN + 4), r(V_COLUMN + 5), r(V_COLUMN + 6), r(V_COLUMN + 7),
-                             r(V_SLOPE), r(V_SLOPE + 1), r(V_SLOPE + 2), r(V_SLOPE + 3), r(V_SLOPE + 4),
-                             r(V_SLOPE + 5), r(V_SLOPE + 6))
+    return pressure_at_angle(cycle_deg, r(D_COLUMN), r(D_COLUMN + 1), r(D_COLUMN + 2), r(D_COLUMN + 3),
+                             r(D_COLUMN + 4), r(D_COLUMN + 5), r(D_COLUMN + 6), r(D_COLUMN + 7),
+                             r(D_SLOPE), r(D_SLOPE + 1), r(D_SLOPE + 2), r(D_SLOPE + 3), r(D_SLOPE + 4),
+                             r(D_SLOPE + 5), r(D_SLOPE + 6))
 
 
 @jit
@@ -236,7 +248,7 @@ def engine_rhs(blk, vo, vs, theta, omega):
     bore = p(IX.bore_m)
     p_surr = p(IX.surroundings_pressure_pa)
     radius = p(IX.crank_radius_m)
-    ratio = blk[vo + V_RATIO * vs]
+    ratio = blk[vo + D_RATIO * vs]
     torque = 0.0
     a0 = wrap_cycle_deg(theta_deg - FIRING_PHASE_DEG[0])
     a1 = wrap_cycle_deg(theta_deg - FIRING_PHASE_DEG[1])
@@ -247,13 +259,13 @@ def engine_rhs(blk, vo, vs, theta, omega):
     pc2 = cylinder_pressure_row(blk, vo, vs, a2)
     pc3 = cylinder_pressure_row(blk, vo, vs, a3)
     # Cylinders 1 and 4 (phases 0, 360) see (sin, cos), cylinders 2 and 3 (540, 180) (-sin, -cos).
-    torque += blk[vo + V_ACTIVE * vs] * slider_crank_torque(piston_force(bore, pc0, p_surr), radius, ratio, sin_t, cos_t)
-    torque += blk[vo + (V_ACTIVE + 1) * vs] * slider_crank_torque(piston_force(bore, pc1, p_surr), radius, ratio, -sin_t, -cos_t)
-    torque += blk[vo + (V_ACTIVE + 2) * vs] * slider_crank_torque(piston_force(bore, pc2, p_surr), radius, ratio, -sin_t, -cos_t)
-    torque += blk[vo + (V_ACTIVE + 3) * vs] * slider_crank_torque(piston_force(bore, pc3, p_surr), radius, ratio, sin_t, cos_t)
-    inv_j = blk[vo + V_INV_J * vs]
-    drag = blk[vo + V_DRAG * vs]
-    f_omega = (torque - drag * omega - blk[vo + V_LOAD * vs]) * inv_j
+    torque += blk[vo + D_ACTIVE * vs] * slider_crank_torque(piston_force(bore, pc0, p_surr), radius, ratio, sin_t, cos_t)
+    torque += blk[vo + (D_ACTIVE + 1) * vs] * slider_crank_torque(piston_force(bore, pc1, p_surr), radius, ratio, -sin_t, -cos_t)
+    torque += blk[vo + (D_ACTIVE + 2) * vs] * slider_crank_torque(piston_force(bore, pc2, p_surr), radius, ratio, -sin_t, -cos_t)
+    torque += blk[vo + (D_ACTIVE + 3) * vs] * slider_crank_torque(piston_force(bore, pc3, p_surr), radius, ratio, sin_t, cos_t)
+    inv_j = blk[vo + D_INV_J * vs]
+    drag = blk[vo + D_DRAG * vs]
+    f_omega = (torque - drag * omega - blk[vo + D_LOAD * vs]) * inv_j
     return omega, f_omega, -drag * inv_j, (a0, a1, a2, a3), (pc0, pc1, pc2, pc3)
 
 
@@ -262,7 +274,7 @@ def crank_offset_deg(blk, vo, vs, t):
     """Crank-angle sensor error in effect at t [deg] (offset plus decalibration fault)."""
     def p(i):
         return blk[vo + i * vs]
-    level = fault_level(t, p(IX.fault_decalibration_severity), p(IX.fault_decalibration_onset_s), blk[vo + V_INV_RAMP_DC * vs])
+    level = fault_level(t, p(IX.fault_decalibration_severity), p(IX.fault_decalibration_onset_s), blk[vo + (D_INV_RAMP + K_DECAL) * vs])
     return p(IX.crank_sensor_offset_deg) + level * p(IX.decal_crank_offset_deg)
 
 
@@ -288,7 +300,7 @@ def valve_command(blk, ao, as_, measured_cycle_deg, omega):
 
 
 @jit
-def actuator_rhs(blk, ao, as_, t, measured_cycle_deg, omega, cylinder_pressure_pa, s):
+def actuator_rhs(blk, ao, as_, t, command, cylinder_pressure_pa, s):
     """Time derivatives of one actuator's 5 states and the Jacobian part the integrator uses.
 
     Directional valve: the spool follows its solenoid command (+travel = open,
@@ -306,6 +318,8 @@ def actuator_rhs(blk, ao, as_, t, measured_cycle_deg, omega, cylinder_pressure_p
     pressure on the head area: an upper bound once the valve is open), the
     seat at x = 0 and the actuator's stop at x = stroke.
 
+    ``command``: the valve command in effect (1 open, 0 closed; ``valve_command``).
+
     Returns (f, j, c): f, j 5-tuples (j = diagonal of the Jacobian, clamped
     <= 0), c = (df_p1/dv, df_p2/dv, df_v/dp1, df_v/dp2, df_v/dx) for the
     pressure-velocity-position arrowhead block.
@@ -322,7 +336,6 @@ def actuator_rhs(blk, ao, as_, t, measured_cycle_deg, omega, cylinder_pressure_p
 
     # --- directional valve spool ------------------------------------------------------------------
     travel = q(AP_TRAVEL)
-    command = valve_command(blk, ao, as_, measured_cycle_deg, omega)
     target = travel * (2.0 * command - 1.0)
     inv_tau = q(AP_INV_TAU) / (1.0 + s_cf * (q(AP_CF_SLOW) - 1.0))
     band = s_ss * q(AP_SS_BAND)
@@ -422,3 +435,106 @@ def cycle_angle_of(c, theta_deg):
 def piston_drop_of(blk, vo, vs, c, sin_t, cos_t):
     s, co = cylinder_sin_cos(c, sin_t, cos_t)
     return piston_drop(blk[vo + IX.crank_radius_m * vs], blk[vo + IX.conrod_length_m * vs], s, co)
+
+
+# ---------------------------------------------------------------------------------------------------
+# One lane: the engine and the lane's actuator
+# ---------------------------------------------------------------------------------------------------
+@jit
+def select4(c, v):
+    """v[c] of a 4-tuple for a cylinder index c (a float row) by selects: a variable tuple index would be
+    a branch, and the lane loop would not vectorise."""
+    out = v[0]
+    if c > 0.5:
+        out = v[1]
+    if c > 1.5:
+        out = v[2]
+    if c > 2.5:
+        out = v[3]
+    return out
+
+
+@jit
+def cylinder(blk, lane, stride):
+    return blk[lane + D_CYLINDER * stride]
+
+
+@jit
+def measured_cycle_deg(blk, lane, stride, t, theta):
+    """Cycle angle of the lane's cylinder as the crank sensor reads it [deg] (offset and decalibration)."""
+    phase = select4(cylinder(blk, lane, stride), FIRING_PHASE_DEG)
+    return wrap_cycle_deg(theta * DEG - phase + crank_offset_deg(blk, lane, stride, t))
+
+
+@jit
+def state_command(blk, lane, stride, t, s):
+    """The valve command the controller gives at state s and time t (seed 001 sec. 3: open loop on the crank angle)."""
+    return valve_command(blk, lane + ACT0 * stride, stride, measured_cycle_deg(blk, lane, stride, t, s[0]), s[1])
+
+
+@jit
+def lane_rhs(blk, lane, stride, t, command, s):
+    """(f, j, c) of one lane at valve command ``command``: engine (seed 001 eqs. 1-2) and actuator (eqs. 3-7).
+
+    j: the Jacobian diagonal (theta' = omega has none; omega's is the friction damping), c: the actuator's
+    couplings (actuator_rhs). The engine's own coupling d theta'/d omega = 1 is exact and constant (hooks.w_factor).
+    """
+    f_t, f_o, j_o, _angles, pcyl = engine_rhs(blk, lane, stride, s[0], s[1])
+    fa, ja, ca = actuator_rhs(blk, lane + ACT0 * stride, stride, t, command, select4(cylinder(blk, lane, stride), pcyl),
+                              (s[2], s[3], s[4], s[5], s[6]))
+    return ((f_t, f_o, fa[0], fa[1], fa[2], fa[3], fa[4]), (0.0, j_o, ja[0], ja[1], ja[2], ja[3], ja[4]), ca)
+
+
+@jit
+def lane_initial_state(blk, lane, stride):
+    """Engine at the profile's speed and angle, the valve at rest in its commanded end position; sets the latch."""
+    theta = blk[lane + L_THETA0 * stride]
+    omega = blk[lane + L_OMEGA0 * stride]
+    cmd = valve_command(blk, lane + ACT0 * stride, stride, measured_cycle_deg(blk, lane, stride, 0.0, theta), omega)
+    blk[lane + D_LATCH * stride] = cmd
+    a = actuator_initial_state(blk, lane + ACT0 * stride, stride, cmd)
+    return (theta, omega, a[0], a[1], a[2], a[3], a[4])
+
+
+@jit
+def lane_sound(blk, lane, stride, s):
+    return engine_sound(s[0], s[1]) and actuator_sound(blk, lane + ACT0 * stride, stride, (s[2], s[3], s[4], s[5], s[6]))
+
+
+@jit
+def lift_sensor_offset(blk, lane, stride, t):
+    """Valve-position sensor error in effect at t [m] (offset plus decalibration fault)."""
+    def p(i):
+        return blk[lane + i * stride]
+    level = fault_level(t, p(IX.fault_decalibration_severity), p(IX.fault_decalibration_onset_s), p(D_INV_RAMP + K_DECAL))
+    return p(IX.lift_sensor_offset_m) + level * p(IX.decal_lift_offset_m)
+
+
+@jit
+def lane_outputs(blk, lane, stride, t, s):
+    """The lane's N_LANE_OUTPUTS: OUTPUT_NAMES[:OUT_VALVE0] with this lane's valve in intake1's places, its
+    valve's N_VALVE_OUT, and a spare slot (the block loop's command channel)."""
+    theta = s[0]
+    omega = s[1]
+    _f, _fo, _j, angles, pcyl = engine_rhs(blk, lane, stride, theta, omega)
+    sin_t, cos_t = sin_cos(theta)
+    bore = blk[lane + IX.bore_m * stride]
+    radius = blk[lane + IX.crank_radius_m * stride]
+    rod = blk[lane + IX.conrod_length_m * stride]
+    cyl = []
+    total = 0.0
+    for c in range(N_CYL):
+        s_c, c_c = cylinder_sin_cos(c, sin_t, cos_t)
+        force = piston_force(bore, pcyl[c], blk[lane + IX.surroundings_pressure_pa * stride])
+        torque = blk[lane + (D_ACTIVE + c) * stride] * slider_crank_torque(force, radius, blk[lane + D_RATIO * stride], s_c, c_c)
+        total += torque
+        cyl.append((pcyl[c], force, torque, piston_drop(radius, rod, s_c, c_c)))
+    ao = lane + ACT0 * stride
+    act = (s[2], s[3], s[4], s[5], s[6])
+    f_act, f_gas = actuator_forces(blk, ao, stride, select4(cylinder(blk, lane, stride), pcyl), act)
+    cmd = state_command(blk, lane, stride, t, s)
+    return (s[5] + lift_sensor_offset(blk, lane, stride, t), s[5], s[3], s[4], f_act, blk[ao + AP_SUPPLY * stride],
+            angles[0], omega * RPM, total,
+            cyl[0][0], cyl[0][1], cyl[0][2], cyl[0][3], cyl[1][0], cyl[1][1], cyl[1][2], cyl[1][3],
+            cyl[2][0], cyl[2][1], cyl[2][2], cyl[2][3], cyl[3][0], cyl[3][1], cyl[3][2], cyl[3][3],
+            s[5], f_act, f_gas, s[3], s[4], s[2], cmd, 0.0)
