@@ -22,8 +22,8 @@ from .metrics import (
 )
 from .rhs import (
     ACT0, AP_ACTIVE, AP_CLOSE, AP_CLOSE_LEAD, AP_OPEN, AP_OPEN_LEAD, AP_PISTON_CLEARANCE, AP_STROKE, AP_SUPPLY,
-    D_INV_RAMP, D_LATCH, DEG, FR, IX, K_DECAL, N_DERIVED, N_LANE_OUTPUTS, N_PARAMS, N_STATES, RPM, FIRING_PHASE_DEG,
-    crank_offset_deg, cylinder, cylinder_sin_cos, derive, engine_rhs, lane_initial_state, lane_outputs, lane_rhs,
+    D_ACCEL, D_ALPHA, D_CONTACT, D_INV_RAMP, D_LATCH, DEG, FR, IX, K_DECAL, N_DERIVED, N_LANE_OUTPUTS, N_PARAMS, N_STATES, RPM, FIRING_PHASE_DEG,
+    contact_state, cylinder, cylinder_sin_cos, derive, engine_rhs, lane_initial_state, lane_outputs, lane_rhs,
     lane_sound, lift_sensor_offset, measured_cycle_deg, select4, state_command,
 )
 
@@ -56,8 +56,8 @@ def initial_state(blk, lane, stride, command_ma, supply_factor):
 
 @jit
 def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
-    """The lane's rhs at the latched valve command (constant over a step; see next_state_event)."""
-    return lane_rhs(blk, lane, stride, t, blk[lane + D_LATCH * stride], s)
+    """The lane's rhs at the latched valve command and contact branch (constant over a step; next_state_event)."""
+    return lane_rhs(blk, lane, stride, t, blk[lane + D_LATCH * stride], blk[lane + D_CONTACT * stride], s)
 
 
 @jit
@@ -118,41 +118,79 @@ def crank_offset_rate(blk, lane, stride, t):
 
 
 @jit
-def next_state_event(blk, lane, stride, t, s):
-    """Where the lane's step must end at the latest: just past the predicted switch of its valve command.
+def first_crossing(d, v, a):
+    """Smallest tau > 0 with d + v tau + a tau^2 / 2 = 0 (+inf if none): when a quantity now d away from a
+    bound, moving at v and accelerating at a, reaches it (the root form without cancellation)."""
+    half = 0.5 * a
+    if half == 0.0:
+        if v == 0.0:
+            return math.inf
+        tau = -d / v
+        return tau if tau > 0.0 else math.inf
+    disc = v * v - 4.0 * half * d
+    if disc < 0.0:
+        return math.inf
+    q = -0.5 * (v + math.copysign(math.sqrt(disc), v))
+    r1 = q / half
+    r2 = d / q if q != 0.0 else math.inf
+    best = math.inf
+    if r1 > 0.0:
+        best = r1
+    if r2 > 0.0 and r2 < best:
+        best = r2
+    return best
 
-    The command in effect (the latch) is 0 outside the switching window and 1 inside (rhs.valve_command);
-    the next switch is the crossing of the window's next bound B = target - lead x omega by the measured
-    angle m. The gap g = B - m (deg, ahead along the cycle) closes as g(tau) = g - r tau - a tau^2 with
-    r = omega + lead alpha + offset rate and a = alpha / 2 (alpha: the engine's acceleration, seed 001 eqs.
-    1-2), so tau is the positive root of that quadratic (written in the form without cancellation).
+
+@jit
+def _landing(t, tau):
+    """Where a step ends for a switch predicted tau ahead: from farther than TAU_CLOSE_S, TAU_CLOSE_S / 2
+    short of it (to predict again from close); from closer, TAU_SNAP_S past it."""
+    if tau > TAU_CLOSE_S:
+        return t + tau - 0.5 * TAU_CLOSE_S
+    return t + tau + TAU_SNAP_S
+
+
+@jit
+def next_state_event(blk, lane, stride, t, s):
+    """Where the lane's step must end at the latest: just past the predicted next switch of its valve
+    command or of its contact branch (both switch on a state crossing; the rhs reads them latched).
+
+    Valve command: the latch is 0 outside the switching window and 1 inside (rhs.valve_command); the
+    next switch is the crossing of the window's next bound B = target - lead x omega by the measured
+    angle m: the gap B - m (deg, ahead along the cycle) closes at the rate omega + lead alpha + the
+    sensor's drift rate, and its curvature is alpha (the engine's acceleration at t, seat 001 eqs. 1-2).
+    Contact: the lift's crossing of the seat (0) or the stop (stroke) from x, v and the valve's
+    acceleration over the last step.
     """
     ao = lane + ACT0 * stride
     if blk[ao + AP_ACTIVE * stride] < 0.5:
         return math.inf
     theta = s[0]
     omega = s[1]
-    _ft, alpha, _j, _angles, _p = engine_rhs(blk, lane, stride, theta, omega)
+    alpha = blk[lane + D_ALPHA * stride]
     is_open = blk[lane + D_LATCH * stride] > 0.5
     lead = blk[ao + AP_CLOSE_LEAD * stride] if is_open else blk[ao + AP_OPEN_LEAD * stride]
     target = blk[ao + AP_CLOSE * stride] if is_open else blk[ao + AP_OPEN * stride]
     gap = wrap_positive_deg(target - lead * omega * DEG - measured_cycle_deg(blk, lane, stride, t, theta))
     rate = (omega + lead * alpha) * DEG + crank_offset_rate(blk, lane, stride, t)
-    curvature = 0.5 * alpha * DEG
-    if rate <= 0.0:
-        return math.inf
-    disc = rate * rate + 4.0 * curvature * gap
-    tau = 2.0 * gap / (rate + math.sqrt(disc)) if disc > 0.0 else gap / rate
-    if tau > TAU_CLOSE_S:
-        return t + tau - 0.5 * TAU_CLOSE_S
-    return t + tau + TAU_SNAP_S
+    tau = first_crossing(-gap, rate, alpha * DEG)
+    x = s[5]
+    v = s[6]
+    a = blk[lane + D_ACCEL * stride]
+    contact = blk[lane + D_CONTACT * stride]
+    stroke = blk[ao + AP_STROKE * stride]
+    if contact < -0.5 or contact > 0.5:  # leaving the seat (rising through 0) or the stop (falling through stroke)
+        tau_c = first_crossing(x - (0.0 if contact < -0.5 else stroke), v, a)
+    else:  # reaching the seat or the stop
+        tau_c = min(first_crossing(x, v, a), first_crossing(x - stroke, v, a))
+    return min(_landing(t, tau), _landing(t, tau_c))
 
 
 # --- the camless metrics and monitors, per lane (model.run_kernel reduces a variant's lanes) -------------
-(X_RPM_INTEGRAL, X_MEASURED_TIME, X_CYCLE, X_CYCLE_T0, X_CYC_MIN, X_CYC_MAX, X_RIPPLE, X_MEASURED_CYCLES, X_ALPHA,
+(X_RPM_INTEGRAL, X_MEASURED_TIME, X_CYCLE, X_CYCLE_T0, X_CYC_MIN, X_CYC_MAX, X_RIPPLE, X_MEASURED_CYCLES,
  X_PEAK, X_WINDOW, X_OPENED, X_CLOSED, X_LIFT_MIN, X_OPEN_ERR, X_CLOSE_ERR, X_SEAT_V, X_INTERF,
- X_POS_SINCE, X_POS_ALARM, X_PRS_SINCE, X_PRS_ALARM, X_ACTIVE, X_LATCH) = range(24)
-N_EXTRA_ACCUMULATORS = 24
+ X_POS_SINCE, X_POS_ALARM, X_PRS_SINCE, X_PRS_ALARM, X_ACTIVE, X_LATCH) = range(23)
+N_EXTRA_ACCUMULATORS = 23
 # What a lane reports (rows from M.N_METRICS of the kernel's metrics_out), reduced by model.run_kernel.
 LANE_METRICS = ("lift_min_m", "opening_error_deg", "closing_error_deg", "has_window", "seating_velocity_m_s",
                 "interference_m", "position_alarm_s", "pressure_alarm_s", "active", "speed_mean_rpm",
@@ -220,8 +258,6 @@ def extra_start(blk, lane, stride, acc, s):
         blk[acc + slot * stride] = math.inf
     blk[acc + X_POS_SINCE * stride] = -1.0
     blk[acc + X_PRS_SINCE * stride] = -1.0
-    _ft, alpha, _j, _a, _p = engine_rhs(blk, lane, stride, s[0], s[1])
-    blk[acc + X_ALPHA * stride] = alpha
     blk[acc + X_ACTIVE * stride] = blk[lane + (ACT0 + AP_ACTIVE) * stride]
     blk[acc + X_LATCH * stride] = blk[lane + D_LATCH * stride]
 
@@ -244,9 +280,9 @@ def extra_update(blk, lane, stride, acc, settings, t0, t1, s0, s1):
     start = settings[SETTINGS_OFFSET + S_START]
     measured = t0 >= start - 1e-12  # steps land on the start of the measurement (model.run_kernel's events)
     # --- engine: mean speed (integral of the Hermite cubic), ripple per engine cycle of cylinder 1 --------
-    alpha0 = x_(X_ALPHA)
+    alpha0 = blk[lane + D_ALPHA * stride]
     _ft, alpha1, _j, _a, _p = engine_rhs(blk, lane, stride, s1[0], s1[1])
-    put(X_ALPHA, alpha1)
+    blk[lane + D_ALPHA * stride] = alpha1
     w0 = s0[1]
     w1 = s1[1]
     if measured:
@@ -267,10 +303,12 @@ def extra_update(blk, lane, stride, acc, settings, t0, t1, s0, s1):
         put(X_CYC_MIN, min(x_(X_CYC_MIN), lo * RPM))
         put(X_CYC_MAX, max(x_(X_CYC_MAX), hi * RPM))
 
-    # --- the valve: the command that was in effect over the step, and the one from the state at its end ----
+    # --- the valve: the command that was in effect over the step, and the switches it landed on -----------
     in_effect = blk[lane + D_LATCH * stride]
     cmd1 = state_command(blk, lane, stride, t1, s1)
     blk[lane + D_LATCH * stride] = cmd1
+    blk[lane + D_CONTACT * stride] = contact_state(s1[5], blk[lane + (ACT0 + AP_STROKE) * stride])
+    blk[lane + D_ACCEL * stride] = (s1[6] - s0[6]) / h
     put(X_LATCH, cmd1)
     if x_(X_ACTIVE) < 0.5 or not measured:
         return

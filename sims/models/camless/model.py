@@ -18,9 +18,9 @@ from ...core import metrics as M
 from ...core.tracking import DEFAULT_RECORD_DT_S, as_solver, pad_columns
 from . import hooks
 from .rhs import (
-    L_ACTUATOR, L_LOAD, L_OMEGA0, L_THETA0, L_THROTTLE, N_ACT, N_ACT_STATES, N_DERIVED, N_LANE_OUTPUTS,
+    ACT0, AP_STROKE, L_ACTUATOR, L_LOAD, L_OMEGA0, L_THETA0, L_THROTTLE, N_ACT, N_ACT_STATES, N_DERIVED, N_LANE_OUTPUTS,
     N_OUTPUTS, N_PARAMS, N_STATES, N_TABLE, N_VALVE_OUT, OUT_VALVE0, lane_initial_state, lane_outputs, lane_rhs, derive,
-    state_command,
+    contact_state, state_command,
 )
 from .metrics import N_METRICS, S_START
 
@@ -160,12 +160,13 @@ def prepare_variant(lanes):
 
 @numba.njit(cache=True, error_model="numpy")
 def variant_rhs(blk, t, y, out):
-    """dy/dt of the 42 states: lane a's rhs on (theta, omega, actuator a's states), the command evaluated from
-    the state (rhs.valve_command) instead of the kernel's latch."""
+    """dy/dt of the 42 states: lane a's rhs on (theta, omega, actuator a's states), the valve command and the
+    contact branch evaluated from the state (rhs.valve_command, rhs.contact_state) instead of the kernel's latches."""
     for a in range(N_ACT):
         k0 = 2 + a * N_ACT_STATES
         s = (y[0], y[1], y[k0], y[k0 + 1], y[k0 + 2], y[k0 + 3], y[k0 + 4])
-        f, _j, _c = lane_rhs(blk, a, N_ACT, t, state_command(blk, a, N_ACT, t, s), s)
+        contact = contact_state(s[5], blk[a + (ACT0 + AP_STROKE) * N_ACT])
+        f, _j, _c = lane_rhs(blk, a, N_ACT, t, state_command(blk, a, N_ACT, t, s), contact, s)
         if a == 0:
             out[0] = f[0]
             out[1] = f[1]

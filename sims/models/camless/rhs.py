@@ -35,7 +35,7 @@ import math
 
 from ...components._jit import jit
 from ...components.chamber import cavitation_floor_rate, chamber_pressure_rate
-from ...components.cylinder import chamber_volumes, end_stop_force, piston_areas, pressure_force
+from ...components.cylinder import chamber_volumes, piston_areas, pressure_force
 from ...components.friction import friction_force
 from ...components.ih_converter import first_order_lag_rate
 from ...components.orifice import orifice_flow_gain
@@ -77,7 +77,10 @@ D_LOAD = D_DRAG + 1            # cylinder_count x load per cylinder [N m]
 D_RATIO = D_LOAD + 1           # S / l
 D_INV_RAMP = D_RATIO + 1       # 1 / ramp of each fault family, in table order (sims.faults.fault_rows)
 D_LATCH = D_INV_RAMP + len(FAMILIES)  # the valve command in effect (1 open, 0 closed), switched at step ends
-D_CYLINDER = D_LATCH + 1       # this lane's cylinder index c = actuator // 2
+D_CONTACT = D_LATCH + 1        # the contact in effect (-1 on the seat, 0 free, +1 on the stop), switched at step ends
+D_ALPHA = D_CONTACT + 1        # engine acceleration [rad/s^2] at the last accepted step's end (event prediction)
+D_ACCEL = D_ALPHA + 1          # valve acceleration [m/s^2] over the last accepted step (event prediction)
+D_CYLINDER = D_ACCEL + 1       # this lane's cylinder index c = actuator // 2
 ACT0 = D_CYLINDER + 1          # the actuator's rows (AP_*)
 FR = fault_rows(IX, TABLE.fault_families, D_INV_RAMP)
 K_DECAL = FAMILIES.index("decalibration")
@@ -148,6 +151,9 @@ def derive(blk, lane, stride):
     for k in range(len(FR)):
         put(D_INV_RAMP + k, inverse_ramp(p(FR[k][2])))
     put(D_LATCH, 0.0)
+    put(D_CONTACT, 0.0)
+    put(D_ALPHA, 0.0)
+    put(D_ACCEL, 0.0)
 
     a = int(p(L_ACTUATOR) + 0.5)
     c = a // 2
@@ -300,7 +306,34 @@ def valve_command(blk, ao, as_, measured_cycle_deg, omega):
 
 
 @jit
-def actuator_rhs(blk, ao, as_, t, command, cylinder_pressure_pa, s):
+def contact_state(x, stroke):
+    """-1 on the seat (x < 0), +1 on the actuator's stop (x > stroke), 0 between."""
+    if x < 0.0:
+        return -1.0
+    if x > stroke:
+        return 1.0
+    return 0.0
+
+
+@jit
+def contact_force(contact, x, v, stroke, stiffness, damping):
+    """Seat and stop contact force [N] and its d/dv [N s/m] on the branch ``contact`` (contact_state).
+
+    The penalty contact of sims.components.cylinder.end_stop_force (F = k x penetration - c v while in
+    contact, assumed: a rigid seat has no ODE form), with the branch passed in rather than read from x:
+    its damping term jumps by c v at the touch-down, so the block loop lands a step on it and switches
+    the branch at the step's end (hooks.next_state_event); contact_force(contact_state(x, stroke), ...)
+    is end_stop_force exactly (the reference's rhs).
+    """
+    if contact < -0.5:
+        return stiffness * (0.0 - x) - damping * v, -damping
+    if contact > 0.5:
+        return -stiffness * (x - stroke) - damping * v, -damping
+    return 0.0, 0.0
+
+
+@jit
+def actuator_rhs(blk, ao, as_, t, command, contact, cylinder_pressure_pa, s):
     """Time derivatives of one actuator's 5 states and the Jacobian part the integrator uses.
 
     Directional valve: the spool follows its solenoid command (+travel = open,
@@ -318,7 +351,8 @@ def actuator_rhs(blk, ao, as_, t, command, cylinder_pressure_pa, s):
     pressure on the head area: an upper bound once the valve is open), the
     seat at x = 0 and the actuator's stop at x = stroke.
 
-    ``command``: the valve command in effect (1 open, 0 closed; ``valve_command``).
+    ``command``: the valve command in effect (1 open, 0 closed; ``valve_command``); ``contact``: which
+    contact branch of the seat and stop is in effect (``contact_state``; ``contact_force``).
 
     Returns (f, j, c): f, j 5-tuples (j = diagonal of the Jacobian, clamped
     <= 0), c = (df_p1/dv, df_p2/dv, df_v/dp1, df_v/dp2, df_v/dx) for the
@@ -373,15 +407,15 @@ def actuator_rhs(blk, ao, as_, t, command, cylinder_pressure_pa, s):
     spring = preloaded_spring_force(x, rate, q(AP_F0) * (1.0 - s_sl))
     gas = cylinder_pressure_pa * q(AP_HEAD)
     seat_k = q(AP_SEAT_K)
-    stop, dstop = end_stop_force(x, v, 0.0, stroke, seat_k, q(AP_SEAT_C))
-    contact = 1.0 if (x < 0.0) | (x > stroke) else 0.0
+    stop, dstop = contact_force(contact, x, v, stroke, seat_k, q(AP_SEAT_C))
+    touching = 1.0 if contact != 0.0 else 0.0
     inv_m = q(AP_INV_M)
     f_v = (pressure_force(p1, p2, a1, a2) - spring - gas - fr + stop) * inv_m
     j_v = (dstop - dfr) * inv_m
 
     f = (f_xs, f_p1, f_p2, v, f_v)
     j = (j_xs, min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0))
-    c = (-stiff1 * a1, stiff2 * a2, a1 * inv_m, -a2 * inv_m, -(rate + contact * seat_k) * inv_m)
+    c = (-stiff1 * a1, stiff2 * a2, a1 * inv_m, -a2 * inv_m, -(rate + touching * seat_k) * inv_m)
     return f, j, c
 
 
@@ -473,14 +507,15 @@ def state_command(blk, lane, stride, t, s):
 
 
 @jit
-def lane_rhs(blk, lane, stride, t, command, s):
-    """(f, j, c) of one lane at valve command ``command``: engine (seed 001 eqs. 1-2) and actuator (eqs. 3-7).
+def lane_rhs(blk, lane, stride, t, command, contact, s):
+    """(f, j, c) of one lane at valve command ``command`` and contact branch ``contact``: engine (seed 001
+    eqs. 1-2) and actuator (eqs. 3-7).
 
     j: the Jacobian diagonal (theta' = omega has none; omega's is the friction damping), c: the actuator's
     couplings (actuator_rhs). The engine's own coupling d theta'/d omega = 1 is exact and constant (hooks.w_factor).
     """
     f_t, f_o, j_o, _angles, pcyl = engine_rhs(blk, lane, stride, s[0], s[1])
-    fa, ja, ca = actuator_rhs(blk, lane + ACT0 * stride, stride, t, command, select4(cylinder(blk, lane, stride), pcyl),
+    fa, ja, ca = actuator_rhs(blk, lane + ACT0 * stride, stride, t, command, contact, select4(cylinder(blk, lane, stride), pcyl),
                               (s[2], s[3], s[4], s[5], s[6]))
     return ((f_t, f_o, fa[0], fa[1], fa[2], fa[3], fa[4]), (0.0, j_o, ja[0], ja[1], ja[2], ja[3], ja[4]), ca)
 
@@ -493,6 +528,9 @@ def lane_initial_state(blk, lane, stride):
     cmd = valve_command(blk, lane + ACT0 * stride, stride, measured_cycle_deg(blk, lane, stride, 0.0, theta), omega)
     blk[lane + D_LATCH * stride] = cmd
     a = actuator_initial_state(blk, lane + ACT0 * stride, stride, cmd)
+    blk[lane + D_CONTACT * stride] = contact_state(a[3], blk[lane + (ACT0 + AP_STROKE) * stride])
+    blk[lane + D_ALPHA * stride] = engine_rhs(blk, lane, stride, theta, omega)[1]
+    blk[lane + D_ACCEL * stride] = 0.0
     return (theta, omega, a[0], a[1], a[2], a[3], a[4])
 
 
