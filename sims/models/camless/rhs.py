@@ -255,7 +255,6 @@ def engine_rhs(blk, vo, vs, theta, omega):
     p_surr = p(IX.surroundings_pressure_pa)
     radius = p(IX.crank_radius_m)
     ratio = blk[vo + D_RATIO * vs]
-    torque = 0.0
     a0 = wrap_cycle_deg(theta_deg - FIRING_PHASE_DEG[0])
     a1 = wrap_cycle_deg(theta_deg - FIRING_PHASE_DEG[1])
     a2 = wrap_cycle_deg(theta_deg - FIRING_PHASE_DEG[2])
@@ -264,11 +263,12 @@ def engine_rhs(blk, vo, vs, theta, omega):
     pc1 = cylinder_pressure_row(blk, vo, vs, a1)
     pc2 = cylinder_pressure_row(blk, vo, vs, a2)
     pc3 = cylinder_pressure_row(blk, vo, vs, a3)
-    # Cylinders 1 and 4 (phases 0, 360) see (sin, cos), cylinders 2 and 3 (540, 180) (-sin, -cos).
-    torque += blk[vo + D_ACTIVE * vs] * slider_crank_torque(piston_force(bore, pc0, p_surr), radius, ratio, sin_t, cos_t)
-    torque += blk[vo + (D_ACTIVE + 1) * vs] * slider_crank_torque(piston_force(bore, pc1, p_surr), radius, ratio, -sin_t, -cos_t)
-    torque += blk[vo + (D_ACTIVE + 2) * vs] * slider_crank_torque(piston_force(bore, pc2, p_surr), radius, ratio, -sin_t, -cos_t)
-    torque += blk[vo + (D_ACTIVE + 3) * vs] * slider_crank_torque(piston_force(bore, pc3, p_surr), radius, ratio, sin_t, cos_t)
+    # Cylinders 1 and 4 (phases 0, 360) see (sin, cos), cylinders 2 and 3 (540, 180) (-sin, -cos); eq. 2 is linear
+    # in the force, so each pair's forces are summed first (one slider-crank evaluation per pair).
+    def force(c, pressure):
+        return blk[vo + (D_ACTIVE + c) * vs] * piston_force(bore, pressure, p_surr)
+    torque = (slider_crank_torque(force(0, pc0) + force(3, pc3), radius, ratio, sin_t, cos_t)
+              + slider_crank_torque(force(1, pc1) + force(2, pc2), radius, ratio, -sin_t, -cos_t))
     inv_j = blk[vo + D_INV_J * vs]
     drag = blk[vo + D_DRAG * vs]
     f_omega = (torque - drag * omega - blk[vo + D_LOAD * vs]) * inv_j
