@@ -1,9 +1,19 @@
 """camless model: Table 1, torque, valve stroke, 1- vs 4-cylinder ripple, reference agreement, fault effects, campaign."""
+import json
 import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from numba import config as numba_config
+from numba import set_num_threads
+
+from sims.core.solver import Solver
 from sims.models import get_model
 from sims.models.camless import engine
 from sims.reference import solve_reference
@@ -109,23 +119,26 @@ def test_four_cylinders_ripple_smaller_than_one_at_same_mean_speed():
 
 
 def test_fast_core_agrees_with_radau():
+    """The error-controlled kernel at its default tolerance against Radau (rtol 1e-8, the same rhs)."""
     prof = SPEC.profiles.build_profile("full_throttle", duration_s=0.03)
     params = SPEC.table.build(1)[:, 0]
     t_eval = np.arange(0.0, 0.03, 1e-4)
-    ref, stats = solve_reference("camless", params, prof, t_eval, rtol=1e-7, atol_scale=1e-9)
+    ref, stats = solve_reference("camless", params, prof, t_eval, rtol=1e-8, atol_scale=1e-9)
     assert stats["success"]
-    r = simulate("camless", prof, dt_s=1e-5, sample_rate_hz=1e4)
+    r = simulate("camless", prof, sample_rate_hz=1e4)
     tr = r.traces[0]
     names = SPEC.output_names
     n = t_eval.size
     for v in ("intake1", "exhaust1", "intake3", "exhaust3", "intake2"):
         err = np.max(np.abs(tr[f"{v}_lift_m"].to_numpy()[:n] - ref[:, names.index(f"{v}_lift_m")]))
-        assert err < 0.004 * STROKE, v  # measured 0.10-0.18 % of stroke at dt = 10 us
+        assert err < 0.001 * STROKE, v
     err_rpm = np.max(np.abs(tr.engine_speed_rpm.to_numpy()[:n] - ref[:, names.index("engine_speed_rpm")]))
     assert err_rpm < 0.01
 
 
 def test_stable_across_parameter_ranges():
+    """Log-uniform draws over the ranges of the stiffest parameters: every variant is integrated (error
+    control; the fixed 10 us step of the former kernel failed the stiffest seats on the lightest valves)."""
     rng = np.random.default_rng(3)
     n = 32
     ov = {}
@@ -134,12 +147,134 @@ def test_stable_across_parameter_ranges():
         p = SPEC.table.by_name[k]
         ov[k] = np.exp(rng.uniform(np.log(p.min), np.log(p.max), n))
     ov["actuator_rod_diameter_m"] = np.maximum(ov["actuator_bore_m"] * 0.6, 1e-3)
-    # At the default step (10 us) every variant is sound; at 20 us the stiffest seats (> 5e8 N/m) on the
-    # lightest valves (< 0.04 kg) fail (measured: variants 0 and 21 of this sample).
-    r = simulate("camless", "full_throttle", n_variants=n, overrides=ov, dt_s=1e-5, duration_s=0.05, record=())
+    r = simulate("camless", "full_throttle", n_variants=n, overrides=ov, duration_s=0.05, record=())
     assert (r.status == 0).all()
-    r = simulate("camless", "full_throttle", n_variants=n, overrides=ov, dt_s=2e-5, duration_s=0.05, record=())
-    assert list(np.flatnonzero(r.status)) == [0, 21]
+    assert (r.metrics.solver_error_estimate_max <= 1.0).all()
+
+
+def _crossings(t, y, level):
+    """(times, rising) of every crossing of ``level`` by the sampled y (linear between samples)."""
+    k = np.flatnonzero((y[:-1] < level) != (y[1:] < level))
+    w = (level - y[k]) / (y[k + 1] - y[k])
+    return t[k] + w * (t[k + 1] - t[k]), y[k + 1] > y[k], k
+
+
+def test_event_metrics_match_a_fine_reference_trace():
+    """Opening and closing angle errors, achieved lift and seating velocity of the kernel (variable steps,
+    crossings interpolated inside the step) against the same definitions applied to a 1 MHz Radau trace of
+    every valve (metrics.py): angles within 0.05 deg, lift within 0.1 % of stroke, seating velocity within 1 %."""
+    prof = SPEC.profiles.build_profile("full_throttle")
+    params = SPEC.table.build(1)[:, 0]
+    m = simulate("camless", prof, record=()).metrics.iloc[0]
+    t = np.arange(0.0, prof.duration_s, 1e-6)
+    ref, info = solve_reference("camless", params, prof, t, rtol=1e-9, atol_scale=1e-10)
+    assert info["success"]
+    names = SPEC.output_names
+    by = SPEC.table.by_name
+    start = prof.metrics_start_s
+    cyl1 = ref[:, names.index("crank_angle_deg")]
+    open_err, close_err, seat_v, lift = 0.0, 0.0, 0.0, np.inf
+    for c, phase in enumerate((0.0, 540.0, 180.0, 360.0)):  # firing order 1-3-4-2
+        angle = (cyl1 - phase + 360.0) % 720.0 - 360.0
+        for kind in ("intake", "exhaust"):
+            x = ref[:, names.index(f"{kind}{c + 1}_lift_m")]
+            times, rising, k = _crossings(t, x, 1e-3)
+            for tc, up, kk in zip(times, rising, k):
+                if tc < start:
+                    continue
+                a = angle[kk] + (angle[kk + 1] - angle[kk]) * (tc - t[kk]) / (t[kk + 1] - t[kk])
+                target = by[f"{kind}_open_deg" if up else f"{kind}_close_deg"].default
+                e = (a - target + 360.0) % 720.0 - 360.0
+                if up and abs(e) > abs(open_err):
+                    open_err = e
+                if not up and abs(e) > abs(close_err):
+                    close_err = e
+            _times, rising, k = _crossings(t, x, 0.0)
+            for up, kk in zip(rising, k):
+                if not up and t[kk] >= start:  # touch-down: the speed over the sample interval before it
+                    seat_v = max(seat_v, abs(x[kk] - x[kk - 1]) / 1e-6)
+            command = ref[:, names.index(f"{kind}{c + 1}_command")]
+            opens = np.flatnonzero((command[1:] > 0.5) & (command[:-1] < 0.5) & (t[1:] >= start)) + 1
+            for a0, a1 in zip(opens[:-1], opens[1:]):  # each activation window (switch-open to the next)
+                lift = min(lift, x[a0:a1].max())
+    assert m.opening_angle_error_deg == pytest.approx(open_err, abs=0.05)
+    assert m.closing_angle_error_deg == pytest.approx(close_err, abs=0.05)
+    assert m.seating_velocity_m_s == pytest.approx(seat_v, rel=0.01)
+    assert m.achieved_lift_m == pytest.approx(lift, abs=0.001 * STROKE)
+
+
+def _metrics_for(params, block=32, threads=None):
+    prof = SPEC.profiles.build_profile("full_throttle", duration_s=0.05)
+    if threads:
+        set_num_threads(threads)
+    m, status, _c, _t, _st = SPEC.run_kernel(SPEC, params, prof, Solver(), SPEC.metric_settings(prof), (), None, block)
+    return m, status
+
+
+def _random_variants(n, seed=13):
+    rng = np.random.default_rng(seed)
+    ov = {f"fault_{f}_severity": rng.uniform(0, 1, n) * (rng.uniform(size=n) < 0.5) for f in FAMILIES}
+    ov["supply_pressure_pa"] = rng.uniform(0.8e8, 1.2e8, n)
+    ov["cylinder_count"] = rng.choice([1.0, 4.0], n)
+    return SPEC.table.build(n, ov)
+
+
+def test_bitwise_identical_across_block_size_order_and_threads():
+    """A lane's arithmetic never reads another lane: the metrics are bitwise the same whatever the block
+    size (lanes per block, 8 per variant), the variant order and the thread count."""
+    n = 9
+    params = _random_variants(n)
+    ref, _ = _metrics_for(params, block=32)
+    for block in (16, 24, 64):
+        m, _ = _metrics_for(params, block=block)
+        assert np.array_equal(m, ref, equal_nan=True), block
+    order = np.random.default_rng(1).permutation(n)
+    m, _ = _metrics_for(params[:, order])
+    assert np.array_equal(m, ref[:, order], equal_nan=True)
+    if numba_config.NUMBA_NUM_THREADS >= 2:  # the suite's default (conftest.py); a run with one thread skips this part
+        m2, _ = _metrics_for(params, threads=2)
+        m1, _ = _metrics_for(params, threads=1)
+        set_num_threads(numba_config.NUMBA_NUM_THREADS)
+        assert np.array_equal(m1, ref, equal_nan=True) and np.array_equal(m2, ref, equal_nan=True)
+
+
+def test_nan_variant_is_flagged_and_neighbours_unchanged():
+    n = 5
+    params = _random_variants(n, seed=4)
+    clean, status_clean = _metrics_for(params)
+    broken = params.copy()
+    broken[SPEC.table.names.index("bulk_modulus_pa"), 2] = np.nan
+    m, status = _metrics_for(broken)
+    assert status[2] == 1 and status_clean[2] == 0
+    assert np.isnan(m[:, 2]).all()
+    keep = np.arange(n) != 2
+    assert np.array_equal(m[:, keep], clean[:, keep], equal_nan=True)
+    assert (status[keep] == 0).all()
+
+
+KNOB_METRICS = (("opening_angle_error_deg", 0.01), ("closing_angle_error_deg", 0.01), ("achieved_lift_m", 1e-4 * STROKE),
+                ("engine_speed_mean_rpm", 0.1), ("seating_velocity_m_s", 0.01), ("valve_piston_interference_m", 1e-4 * STROKE))
+
+
+def test_a_tighter_switch_landing_does_not_move_the_results(tmp_path):
+    """The event-location knobs of hooks.py are numerical: with TAU_SNAP_S 10x and TAU_CLOSE_S 4x smaller (a
+    copy of the package in a child process: they are compiled in), the metrics move by less than 0.01 deg,
+    0.01 % of stroke, 0.1 rpm, 0.01 m/s."""
+    base = simulate("camless", "full_throttle", record=()).metrics.iloc[0]
+    root = Path(__file__).resolve().parents[1]
+    shutil.copytree(root / "sims", tmp_path / "sims", ignore=shutil.ignore_patterns("__pycache__", "kernel.py"))
+    hooks_file = tmp_path / "sims" / "models" / "camless" / "hooks.py"
+    src = hooks_file.read_text()
+    assert "TAU_SNAP_S = 1e-9\n" in src and "TAU_CLOSE_S = 2e-5\n" in src
+    hooks_file.write_text(src.replace("TAU_SNAP_S = 1e-9\n", "TAU_SNAP_S = 1e-10\n").replace("TAU_CLOSE_S = 2e-5\n", "TAU_CLOSE_S = 5e-6\n"))
+    code = ("import json; from sims.simulate import simulate; m = simulate('camless', 'full_throttle', record=()).metrics.iloc[0]; "
+            f"print(json.dumps({{k: float(m[k]) for k in {[k for k, _ in KNOB_METRICS]!r}}}))")
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(tmp_path)),
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    tight = json.loads(done.stdout.strip().splitlines()[-1])
+    for name, tol in KNOB_METRICS:
+        assert tight[name] == pytest.approx(base[name], abs=tol), name
 
 
 def _faults_alone():

@@ -23,13 +23,14 @@ from .metrics import (
 from .rhs import (
     ACT0, AP_ACTIVE, AP_CLOSE, AP_CLOSE_LEAD, AP_OPEN, AP_OPEN_LEAD, AP_PISTON_CLEARANCE, AP_STROKE, AP_SUPPLY,
     D_ACCEL, D_ALPHA, D_CONTACT, D_INV_RAMP, D_LATCH, DEG, FR, IX, K_DECAL, N_DERIVED, N_LANE_OUTPUTS, N_PARAMS, N_STATES, RPM, FIRING_PHASE_DEG,
-    contact_state, cylinder, cylinder_sin_cos, derive, engine_rhs, lane_initial_state, lane_outputs, lane_rhs,
+    contact_state, crank_angle, cylinder, engine_speed, cylinder_sin_cos, derive, engine_rhs, lane_initial_state, lane_outputs, lane_rhs,
     lane_sound, lift_sensor_offset, measured_cycle_deg, select4, state_command,
 )
 
-# Typical magnitude of each state (the scale of atol): crank angle 1 rad, speed 100 rad/s, spool 0.1 mm,
+# Typical magnitude of each state (the scale of atol): crank-angle drift 0.01 rad and speed change 1 rad/s (the
+# valves' timing: 1e-3 rad is 3 us at 3000 rpm, 0.1 % of stroke at a 4 m/s valve speed), spool 0.1 mm,
 # pressures 10 MPa, lift 1 mm, valve speed 1 m/s.
-STATE_SCALE = (1.0, 100.0, 1e-4, 1e7, 1e7, 1e-3, 1.0)
+STATE_SCALE = (1e-2, 1.0, 1e-4, 1e7, 1e7, 1e-3, 1.0)
 STROKE_ROW = IX.stroke_m
 N_OUTPUTS = N_LANE_OUTPUTS
 COMMAND_OUTPUT = N_LANE_OUTPUTS - 1  # the spare slot: camless has no command channel
@@ -165,8 +166,8 @@ def next_state_event(blk, lane, stride, t, s):
     ao = lane + ACT0 * stride
     if blk[ao + AP_ACTIVE * stride] < 0.5:
         return math.inf
-    theta = s[0]
-    omega = s[1]
+    theta = crank_angle(blk, lane, stride, t, s[0])
+    omega = engine_speed(blk, lane, stride, s[1])
     alpha = blk[lane + D_ALPHA * stride]
     is_open = blk[lane + D_LATCH * stride] > 0.5
     lead = blk[ao + AP_CLOSE_LEAD * stride] if is_open else blk[ao + AP_OPEN_LEAD * stride]
@@ -281,14 +282,16 @@ def extra_update(blk, lane, stride, acc, settings, t0, t1, s0, s1):
     measured = t0 >= start - 1e-12  # steps land on the start of the measurement (model.run_kernel's events)
     # --- engine: mean speed (integral of the Hermite cubic), ripple per engine cycle of cylinder 1 --------
     alpha0 = blk[lane + D_ALPHA * stride]
-    _ft, alpha1, _j, _a, _p = engine_rhs(blk, lane, stride, s1[0], s1[1])
+    theta0 = crank_angle(blk, lane, stride, t0, s0[0])
+    theta1 = crank_angle(blk, lane, stride, t1, s1[0])
+    w0 = engine_speed(blk, lane, stride, s0[1])
+    w1 = engine_speed(blk, lane, stride, s1[1])
+    _ft, alpha1, _j, _a, _p = engine_rhs(blk, lane, stride, theta1, w1)
     blk[lane + D_ALPHA * stride] = alpha1
-    w0 = s0[1]
-    w1 = s1[1]
     if measured:
         put(X_RPM_INTEGRAL, x_(X_RPM_INTEGRAL) + RPM * (0.5 * h * (w0 + w1) + h * h * (alpha0 - alpha1) / 12.0))
         put(X_MEASURED_TIME, x_(X_MEASURED_TIME) + h)
-    cycle = math.floor((s1[0] * DEG + 360.0) / 720.0)
+    cycle = math.floor((theta1 * DEG + 360.0) / 720.0)
     rpm1 = w1 * RPM
     if cycle != x_(X_CYCLE):
         if x_(X_CYCLE_T0) >= start - 1e-12 and x_(X_CYCLE) > -math.inf:
@@ -333,7 +336,7 @@ def extra_update(blk, lane, stride, acc, settings, t0, t1, s0, s1):
     phase = select4(cylinder(blk, lane, stride), FIRING_PHASE_DEG)
     if (x0 < thr <= x1) or (x0 >= thr > x1):
         w = _hermite_crossing(x0, x1, h * v0, h * v1, thr)
-        angle = wrap_cycle_deg(_hermite(w, s0[0], s1[0], h * w0, h * w1) * DEG - phase)
+        angle = wrap_cycle_deg(_hermite(w, theta0, theta1, h * w0, h * w1) * DEG - phase)
         opening = x1 > x0
         slot = X_OPEN_ERR if opening else X_CLOSE_ERR
         err = wrap_cycle_deg(angle - blk[ao + (AP_OPEN if opening else AP_CLOSE) * stride])
@@ -343,7 +346,7 @@ def extra_update(blk, lane, stride, acc, settings, t0, t1, s0, s1):
     if x0 > 0.0 >= x1:
         w = _hermite_crossing(x0, x1, h * v0, h * v1, 0.0)
         put(X_SEAT_V, max(x_(X_SEAT_V), abs(v0 + w * (v1 - v0))))
-    sin_t, cos_t = sin_cos(s1[0])
+    sin_t, cos_t = sin_cos(theta1)
     s_c, c_c = cylinder_sin_cos(int(cylinder(blk, lane, stride) + 0.5), sin_t, cos_t)
     drop = piston_drop(blk[lane + IX.crank_radius_m * stride], blk[lane + IX.conrod_length_m * stride], s_c, c_c)
     put(X_INTERF, max(x_(X_INTERF), x1 - drop - blk[ao + AP_PISTON_CLEARANCE * stride]))

@@ -2,7 +2,8 @@
 
 States of one lane (SI units, gauge pressures)::
 
-    engine      theta [rad] crank angle (cylinder 1's cycle angle = theta, unwrapped), omega [rad/s]
+    engine      drift [rad]: crank angle theta minus theta0 + omega0 t (theta: cylinder 1's cycle angle,
+                unwrapped; theta0, omega0: the profile's start), speed change [rad/s]: omega - omega0
     actuator    spool [m] directional-valve spool (+ opens P->1, 2->T), p1 [Pa] opening chamber,
                 p2 [Pa] closing chamber, x [m] valve lift (0 = seated, + into the cylinder), v [m/s]
 
@@ -56,7 +57,11 @@ DEG = 180.0 / math.pi
 RPM = 30.0 / math.pi
 
 # The lane's states, a literal tuple (the kernel generator counts it).
-STATE_NAMES = ("crank_angle_rad", "engine_speed_rad_s", "spool_m", "p1_pa", "p2_pa", "lift_m", "velocity_m_s")
+# The crank angle and the speed are integrated as their deviations from the uniform rotation theta0 + omega0 t:
+# the error control's relative tolerance then applies to small quantities, not to an angle that grows by 2 pi
+# a revolution or to the whole speed (rtol x theta or x omega would let the valves' timing drift by several
+# us over a test: measured 0.3 rpm and 0.14 % of stroke at rtol 5e-6 before this change).
+STATE_NAMES = ("crank_angle_drift_rad", "engine_speed_change_rad_s", "spool_m", "p1_pa", "p2_pa", "lift_m", "velocity_m_s")
 N_STATES = 7
 N_ENGINE_STATES = 2
 N_ACT_STATES = 5
@@ -494,6 +499,18 @@ def cylinder(blk, lane, stride):
 
 
 @jit
+def crank_angle(blk, lane, stride, t, drift):
+    """Crank angle theta [rad] at t from the lane's drift state: theta0 + omega0 t + drift."""
+    return blk[lane + L_THETA0 * stride] + blk[lane + L_OMEGA0 * stride] * t + drift
+
+
+@jit
+def engine_speed(blk, lane, stride, change):
+    """Crankshaft speed omega [rad/s] from the lane's speed-change state: omega0 + change."""
+    return blk[lane + L_OMEGA0 * stride] + change
+
+
+@jit
 def measured_cycle_deg(blk, lane, stride, t, theta):
     """Cycle angle of the lane's cylinder as the crank sensor reads it [deg] (offset and decalibration)."""
     phase = select4(cylinder(blk, lane, stride), FIRING_PHASE_DEG)
@@ -503,7 +520,9 @@ def measured_cycle_deg(blk, lane, stride, t, theta):
 @jit
 def state_command(blk, lane, stride, t, s):
     """The valve command the controller gives at state s and time t (seed 001 sec. 3: open loop on the crank angle)."""
-    return valve_command(blk, lane + ACT0 * stride, stride, measured_cycle_deg(blk, lane, stride, t, s[0]), s[1])
+    return valve_command(blk, lane + ACT0 * stride, stride,
+                         measured_cycle_deg(blk, lane, stride, t, crank_angle(blk, lane, stride, t, s[0])),
+                         engine_speed(blk, lane, stride, s[1]))
 
 
 @jit
@@ -511,10 +530,12 @@ def lane_rhs(blk, lane, stride, t, command, contact, s):
     """(f, j, c) of one lane at valve command ``command`` and contact branch ``contact``: engine (seed 001
     eqs. 1-2) and actuator (eqs. 3-7).
 
-    j: the Jacobian diagonal (theta' = omega has none; omega's is the friction damping), c: the actuator's
-    couplings (actuator_rhs). The engine's own coupling d theta'/d omega = 1 is exact and constant (hooks.w_factor).
+    j: the Jacobian diagonal (drift' = omega - omega0 has none; omega's is the friction damping), c: the
+    actuator's couplings (actuator_rhs). The engine's own coupling d drift'/d omega = 1 is exact (hooks.w_factor).
     """
-    f_t, f_o, j_o, _angles, pcyl = engine_rhs(blk, lane, stride, s[0], s[1])
+    _omega, f_o, j_o, _angles, pcyl = engine_rhs(blk, lane, stride, crank_angle(blk, lane, stride, t, s[0]),
+                                                 engine_speed(blk, lane, stride, s[1]))
+    f_t = s[1]  # d drift / dt = omega - omega0
     fa, ja, ca = actuator_rhs(blk, lane + ACT0 * stride, stride, t, command, contact, select4(cylinder(blk, lane, stride), pcyl),
                               (s[2], s[3], s[4], s[5], s[6]))
     return ((f_t, f_o, fa[0], fa[1], fa[2], fa[3], fa[4]), (0.0, j_o, ja[0], ja[1], ja[2], ja[3], ja[4]), ca)
@@ -531,12 +552,12 @@ def lane_initial_state(blk, lane, stride):
     blk[lane + D_CONTACT * stride] = contact_state(a[3], blk[lane + (ACT0 + AP_STROKE) * stride])
     blk[lane + D_ALPHA * stride] = engine_rhs(blk, lane, stride, theta, omega)[1]
     blk[lane + D_ACCEL * stride] = 0.0
-    return (theta, omega, a[0], a[1], a[2], a[3], a[4])
+    return (0.0, 0.0, a[0], a[1], a[2], a[3], a[4])
 
 
 @jit
 def lane_sound(blk, lane, stride, s):
-    return engine_sound(s[0], s[1]) and actuator_sound(blk, lane + ACT0 * stride, stride, (s[2], s[3], s[4], s[5], s[6]))
+    return engine_sound(s[0], engine_speed(blk, lane, stride, s[1])) and actuator_sound(blk, lane + ACT0 * stride, stride, (s[2], s[3], s[4], s[5], s[6]))
 
 
 @jit
@@ -552,8 +573,8 @@ def lift_sensor_offset(blk, lane, stride, t):
 def lane_outputs(blk, lane, stride, t, s):
     """The lane's N_LANE_OUTPUTS: OUTPUT_NAMES[:OUT_VALVE0] with this lane's valve in intake1's places, its
     valve's N_VALVE_OUT, and a spare slot (the block loop's command channel)."""
-    theta = s[0]
-    omega = s[1]
+    theta = crank_angle(blk, lane, stride, t, s[0])
+    omega = engine_speed(blk, lane, stride, s[1])
     _f, _fo, _j, angles, pcyl = engine_rhs(blk, lane, stride, theta, omega)
     sin_t, cos_t = sin_cos(theta)
     bore = blk[lane + IX.bore_m * stride]
