@@ -16,6 +16,7 @@ MODEL = declare_model(
     __name__,
     description="camless engine: hydraulic valve actuators on a 1- or 4-cylinder SI engine (seed 001)",
     default_dt_s=1e-5,
+    default_tolerance=3e-5,  # the loosest that keeps the faulted population within 0.1 % of stroke (tests/test_accuracy.py)
     variant_steps_per_s=1.5e6,  # measured with 64 variants (the run-time estimate of sims.guards)
     metrics=metrics.METRICS,
     profiles=profiles,
