@@ -13,7 +13,7 @@ from sims.campaign.sampling import sample_chunk
 from sims.campaign.schema import load_campaign
 from sims.core.solver import DEFAULT_ATOL, DEFAULT_RTOL
 from sims.models import get_model
-from sims.core.block_loop import KERNEL_METHOD, generated_models, has_extra_metrics, render
+from sims.core.block_loop import KERNEL_METHOD, generated_models, has_extra_metrics, has_state_events, render
 from sims.core.rosenbrock import METHODS
 
 SHIPPED = "campaigns/fault_sweep_overnight.yaml"
@@ -85,6 +85,36 @@ def test_faulted_population_within_stated_accuracy(model, profile_name, n):
     """Default tolerance: <= 0.1 % of stroke for >= 99 % of the variants, <= 0.5 % for every one."""
     duration = get_model(model).profiles.build_profile(profile_name).duration_s
     errors = position_errors(model, profile_name, faulted_population(model, n, duration, seed=7))
+    assert np.mean(errors <= 0.001) >= 0.99, np.sort(errors)[-5:]
+    assert errors.max() <= 0.005
+
+
+def camless_lift_errors(profile_name: str, params: np.ndarray) -> np.ndarray:
+    """Max |lift - Radau reference| of each camless variant over its eight valves, in fractions of its stroke
+    (2 kHz samples; the reference integrates the variant's 42 states with the commands from the state)."""
+    spec = get_model("camless")
+    n = params.shape[1]
+    res = simulate("camless", profile_name, params=params, record=tuple(range(n)))
+    assert (res.status == 0).all()
+    stroke = params[spec.table.names.index("stroke_m")]
+    columns = [spec.output_names.index(name) for name in spec.output_names if name.endswith("_lift_m")]
+    assert len(columns) == 8
+    errors = np.empty(n)
+    for i in range(n):
+        trace = res.traces[i]
+        ref, info = spec.solve_reference(spec, params[:, i], res.profile, trace.time_s.to_numpy(), method="Radau",
+                                         rtol=1e-8, atol_scale=1e-9)
+        assert info["success"]
+        errors[i] = max(np.max(np.abs(trace[spec.output_names[c]].to_numpy() - ref[:, c])) for c in columns) / stroke[i]
+    return errors
+
+
+def test_camless_faulted_population_within_stated_accuracy():
+    """The population test for camless (lift instead of position): 60 variants, every fault family at random
+    (faulted_population), the default tolerance: <= 0.1 % of stroke for >= 99 % of them, <= 0.5 % for every
+    one. Measured (seed 7): worst 0.063 %, at rtol = atol = 3e-5 (camless's default)."""
+    duration = get_model("camless").profiles.build_profile("full_throttle").duration_s
+    errors = camless_lift_errors("full_throttle", faulted_population("camless", 60, duration, seed=7))
     assert np.mean(errors <= 0.001) >= 0.99, np.sort(errors)[-5:]
     assert errors.max() <= 0.005
 
@@ -235,8 +265,9 @@ def test_generated_kernel_is_what_the_template_renders(model):
     spec = get_model(model)
     assert spec.kernel.__file__ is not None
     hooks = Path(spec.kernel.__file__).with_name("hooks.py")
-    with open(spec.kernel.__file__) as fh:  # rendered as load_kernel renders it (the extra-metric hooks if declared)
-        assert fh.read() == render(model, generated_models()[model], KERNEL_METHOD, has_extra_metrics(hooks))
+    with open(spec.kernel.__file__) as fh:  # rendered as load_kernel renders it (the optional hooks if declared)
+        assert fh.read() == render(model, generated_models()[model], KERNEL_METHOD, has_extra_metrics(hooks),
+                                   has_state_events(hooks))
 
 
 @pytest.mark.parametrize("name", sorted(METHODS))
