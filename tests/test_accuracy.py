@@ -3,7 +3,6 @@
 The expectation in each test is independent of the kernel: scipy's solve_ivp (Radau, rtol 1e-8) on the
 same right-hand side, a closed-form order, or metrics recomputed from a fine reference trace.
 """
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +12,7 @@ from sims.campaign.sampling import sample_chunk
 from sims.campaign.schema import load_campaign
 from sims.core.solver import DEFAULT_ATOL, DEFAULT_RTOL
 from sims.models import get_model
-from sims.core.block_loop import KERNEL_METHOD, generated_models, has_extra_metrics, has_state_events, render
+from sims.core.block_loop import KERNEL_METHOD, generated_models, render_model
 from sims.core.rosenbrock import METHODS
 
 SHIPPED = "campaigns/fault_sweep_overnight.yaml"
@@ -264,10 +263,8 @@ def test_generated_kernel_is_what_the_template_renders(model):
     """One block loop: the kernel the model runs is the template rendered for it (written on import)."""
     spec = get_model(model)
     assert spec.kernel.__file__ is not None
-    hooks = Path(spec.kernel.__file__).with_name("hooks.py")
     with open(spec.kernel.__file__) as fh:  # rendered as load_kernel renders it (the optional hooks if declared)
-        assert fh.read() == render(model, generated_models()[model], KERNEL_METHOD, has_extra_metrics(hooks),
-                                   has_state_events(hooks))
+        assert fh.read() == render_model(model, KERNEL_METHOD)
 
 
 @pytest.mark.parametrize("name", sorted(METHODS))

@@ -333,9 +333,7 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
                 sup1 = channel_at(sup_t, sup_v, t1, -1)
                 stroke = blk[STROKE_ROW * W + o]
                 y_true, ym, v, aux, q = monitor(blk, o, W, t1, cmd1, sup1, s)
-                M.update(blk, acc, W, settings, t0, t1, in_holds(hold_bounds, t0, t1), y_true, ym, blk[ROW_REF0 * W + o],
-                         _frac(cmd1) * stroke, stroke, v, aux, q)
-<<EXTRA_UPDATE>>                r = rec_row[lane]
+<<TRACKING_UPDATE>><<EXTRA_UPDATE>>                r = rec_row[lane]
                 if r >= 0:
                     _record(blk, o, traces, r, rec_next, lane, record_dt, n_samples, t0, t1,
                             cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v)
@@ -520,6 +518,10 @@ EXTRA_METRIC_CALLS = {  # rendered only for a hooks.py that declares N_EXTRA_ACC
 }
 
 
+TRACKING_UPDATE = (  # the tracking metrics' update, left out for a hooks.py that declares TRACKING_METRICS = False
+    "                M.update(blk, acc, W, settings, t0, t1, in_holds(hold_bounds, t0, t1), y_true, ym, blk[ROW_REF0 * W + o],\n"
+    "                         _frac(cmd1) * stroke, stroke, v, aux, q)\n")
+
 STATE_EVENT_CALLS = {  # rendered only for a hooks.py that defines next_state_event (module docstring)
     "STATE_EVENT_IMPORT": "from .hooks import next_state_event\n",
     "STATE_EVENT": "    ev = min(ev, next_state_event(blk, o, W, t, _load(blk, ROW_STATE, o)))\n"
@@ -535,6 +537,15 @@ def has_state_events(hooks_file: Path) -> bool:
     return any(isinstance(node, ast.FunctionDef) and node.name == "next_state_event" for node in tree.body)
 
 
+def has_tracking_metrics(hooks_file: Path) -> bool:
+    """False if a model's hooks.py declares ``TRACKING_METRICS = False`` (read without importing it)."""
+    if not hooks_file.exists():
+        return True
+    tree = ast.parse(hooks_file.read_text())
+    return not any(isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "TRACKING_METRICS" for t in node.targets)
+                   and isinstance(node.value, ast.Constant) and node.value.value is False for node in tree.body)
+
+
 def has_extra_metrics(hooks_file: Path) -> bool:
     """True if a model's hooks.py declares ``N_EXTRA_ACCUMULATORS`` (read without importing it)."""
     if not hooks_file.exists():
@@ -545,9 +556,11 @@ def has_extra_metrics(hooks_file: Path) -> bool:
 
 
 def render(model: str, n_states: int, method: str = KERNEL_METHOD, extra_metrics: bool = False,
-           state_events: bool = False) -> str:
+           state_events: bool = False, tracking_metrics: bool = True) -> str:
     """Source of ``sims/models/<model>/kernel.py`` for a model with ``n_states`` states (``extra_metrics``:
-    with the calls of the model's own metric hooks; ``state_events``: with its next_state_event)."""
+    with the calls of the model's own metric hooks; ``state_events``: with its next_state_event;
+    ``tracking_metrics``: False leaves out the tracking metrics' update, for a model whose metrics are all
+    its own)."""
     n = n_states
     tableau = METHODS[method]
     stages, err_lines, plan_lines = _stages_source(tableau, n)
@@ -577,10 +590,18 @@ def render(model: str, n_states: int, method: str = KERNEL_METHOD, extra_metrics
     }
     parts.update({key: (call if extra_metrics else "") for key, call in EXTRA_METRIC_CALLS.items()})
     parts.update({key: (call if state_events else "") for key, call in STATE_EVENT_CALLS.items()})
+    parts["TRACKING_UPDATE"] = TRACKING_UPDATE if tracking_metrics else ""
     for key, value in parts.items():
         src = src.replace(f"<<{key}>>", value)
     src = src.replace("from .hooks import (\n", "from .hooks import (\n    COMMAND_OUTPUT, STROKE_ROW,\n", 1)
     return src
+
+
+def render_model(model: str, method: str = KERNEL_METHOD) -> str:
+    """``render`` for the model package ``model``, with the optional hooks its hooks.py declares."""
+    hooks = MODELS_ROOT / model / "hooks.py"
+    return render(model, _state_count(MODELS_ROOT / model / "rhs.py"), method, has_extra_metrics(hooks),
+                  has_state_events(hooks), has_tracking_metrics(hooks))
 
 
 def kernel_path(model: str) -> Path:
@@ -621,9 +642,7 @@ def load_kernel(package: str) -> ModuleType:
     method = os.environ.get("SIMS_KERNEL_METHOD", KERNEL_METHOD)  # another tableau only to compare methods
     if method not in METHODS:
         raise SystemExit(f"SIMS_KERNEL_METHOD={method}: not one of {', '.join(METHODS)}")
-    hooks = MODELS_ROOT / model / "hooks.py"
-    src = render(model, _state_count(MODELS_ROOT / model / "rhs.py"), method, has_extra_metrics(hooks),
-                 has_state_events(hooks))
+    src = render_model(model, method)
     path = kernel_path(model)
     if not (path.exists() and path.read_text() == src):
         try:
@@ -649,8 +668,7 @@ def main(argv=None) -> int:
     """Render every generated kernel, to read one (imports render them anyway)."""
     method = os.environ.get("SIMS_KERNEL_METHOD", KERNEL_METHOD)
     for model, n in generated_models().items():
-        hooks = MODELS_ROOT / model / "hooks.py"
-        src = render(model, n, method, has_extra_metrics(hooks), has_state_events(hooks))
+        src = render_model(model, method)
         atomic_write_bytes(kernel_path(model), src.encode())
         print(f"wrote {kernel_path(model)} ({method})")
     return 0

@@ -36,6 +36,8 @@ N_OUTPUTS = N_LANE_OUTPUTS
 COMMAND_OUTPUT = N_LANE_OUTPUTS - 1  # the spare slot: camless has no command channel
 FAULT_ROWS = FR
 
+# camless's metrics are all its own (extra_*): the block loop leaves out the tracking metrics' per-step update.
+TRACKING_METRICS = False
 # The camless settings follow the tracking ones in the kernel's settings vector (model.run_kernel).
 SETTINGS_OFFSET = len(M.SETTINGS)
 
@@ -95,8 +97,8 @@ def numerically_sound(blk, lane, stride, s):
 
 @jit
 def monitor(blk, lane, stride, t, command_ma, supply_factor, s):
-    """The tracking monitors' inputs (lift, lift, valve speed, 0, 0): the block loop computes the tracking
-    metrics for every model; camless's are its own (extra_*), so these are discarded by model.run_kernel."""
+    """The tracking monitors' inputs (lift, lift, valve speed, 0, 0), which the block loop reads at the start;
+    camless declares TRACKING_METRICS = False, so they are never updated, and model.run_kernel discards them."""
     return (s[5], s[5], s[6], 0.0, 0.0)
 
 
