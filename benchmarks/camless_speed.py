@@ -1,7 +1,7 @@
 """camless: the error-controlled kernel on the shared block loop against the fixed-step kernel it replaced,
 in one run, side by side, at equal accuracy (issue 13).
 
-Both are timed on the same variants (``--variants`` healthy engines with +-5 % spreads of supply, bulk
+Both are timed (best of ``--repeat`` runs: the machine is shared) on the same variants (``--variants`` healthy engines with +-5 % spreads of supply, bulk
 modulus, valve orifice and moving mass, full-throttle profile, 3 cycles), after compilation, one after the
 other in the same run. Their accuracy is the largest lift error of any of the eight valves against the
 Radau reference (rtol 1e-8, on the same rhs: ``sims simulate camless --solver reference``) on the first
@@ -12,7 +12,7 @@ of its tree, ROS2 at a fixed step); it is extracted with ``git archive`` into a 
 child process with that tree first on the path (the same Python, the same machine, the same moment).
 It is timed at its default step (10 us) and at halvings of it until it meets 0.1 % of stroke.
 
-    python -m benchmarks.camless_speed [--variants 64] [--accuracy-variants 6] [--json]     # bench(log) -> dict
+    python -m benchmarks.camless_speed [--variants 64] [--accuracy-variants 6] [--repeat 3] [--json]     # bench(log) -> dict
 """
 from __future__ import annotations
 
@@ -72,9 +72,11 @@ prof = spec.profiles.build_profile(args["profile"])
 simulate("camless", prof, n_variants=16, dt_s=args["steps"][0], record=())  # compile / load the cache
 out = []
 for dt in args["steps"]:
-    t0 = time.perf_counter()
-    r = simulate("camless", prof, n_variants=n, overrides=ov, dt_s=dt, record=())
-    seconds = time.perf_counter() - t0
+    seconds = float("inf")
+    for _ in range(args["repeat"]):  # best of: the machine is shared
+        t0 = time.perf_counter()
+        r = simulate("camless", prof, n_variants=n, overrides=ov, dt_s=dt, record=())
+        seconds = min(seconds, time.perf_counter() - t0)
     rec = simulate("camless", prof, n_variants=n, overrides=ov, dt_s=dt, record=tuple(range(args["accuracy_variants"])),
                    sample_rate_hz=args["sample_hz"])
     lifts = {str(i): {v: rec.traces[i][v + "_lift_m"].tolist() for v in args["valves"]} for i in rec.traces}
@@ -83,9 +85,10 @@ print(json.dumps(out))
 """
 
 
-def run_baseline(variants: int, accuracy_variants: int) -> list[dict]:
+def run_baseline(variants: int, accuracy_variants: int, repeat: int) -> list[dict]:
     env = dict(os.environ, PYTHONPATH=str(baseline_tree()))
     args = {"variants": variants, "profile": PROFILE, "steps": list(FIXED_STEPS_S), "accuracy_variants": accuracy_variants,
+            "repeat": repeat,
             "sample_hz": SAMPLE_HZ, "valves": list(VALVES)}
     done = subprocess.run([sys.executable, "-c", CHILD, json.dumps(args)], env=env, cwd=str(baseline_tree()), check=True,
                           capture_output=True, text=True)
@@ -102,7 +105,7 @@ def lift_error(lifts: dict, references: dict, stroke: np.ndarray) -> float:
     return worst
 
 
-def bench(log=print, variants: int = 64, accuracy_variants: int = 6) -> dict:
+def bench(log=print, variants: int = 64, accuracy_variants: int = 6, repeat: int = 3) -> dict:
     spec = get_model("camless")
     prof = spec.profiles.build_profile(PROFILE)
     ov = perturbed(spec.table, variants)
@@ -120,16 +123,18 @@ def bench(log=print, variants: int = 64, accuracy_variants: int = 6) -> dict:
 
     # --- the new kernel at its default tolerance ------------------------------------------------------------
     simulate("camless", prof, n_variants=16, record=())  # compile / load the cache
-    t0 = time.perf_counter()
-    new = simulate("camless", prof, n_variants=variants, overrides=ov, record=())
-    new_s = time.perf_counter() - t0
+    new_s = np.inf
+    for _ in range(repeat):  # best of: the machine is shared
+        t0 = time.perf_counter()
+        new = simulate("camless", prof, n_variants=variants, overrides=ov, record=())
+        new_s = min(new_s, time.perf_counter() - t0)
     rec = simulate("camless", prof, n_variants=variants, overrides=ov, record=tuple(range(accuracy_variants)),
                    sample_rate_hz=SAMPLE_HZ)
     new_lifts = {str(i): {v: rec.traces[i][v + "_lift_m"].tolist() for v in VALVES} for i in rec.traces}
     new_err = lift_error(new_lifts, references, stroke)
     new_ms = new_s / variants * 1e3
     report = {"model": "camless", "profile": PROFILE, "variants": variants, "accuracy_variants": accuracy_variants,
-              "baseline_commit": BASELINE_COMMIT,
+              "baseline_commit": BASELINE_COMMIT, "repeat": repeat,
               "block_loop": {"solver": new.solver.describe(), "ms_per_variant": new_ms, "max_lift_error_pct_stroke": 100 * new_err,
                              "steps_accepted_median": float(np.median(new.metrics.solver_steps_accepted)),
                              "steps_rejected_median": float(np.median(new.metrics.solver_steps_rejected)),
@@ -141,7 +146,7 @@ def bench(log=print, variants: int = 64, accuracy_variants: int = 6) -> dict:
         f"(median {np.median(new.metrics.solver_steps_accepted):.0f} accepted steps over the 8 lanes)")
 
     # --- the fixed-step kernel of the baseline commit, same run -----------------------------------------------
-    for row in run_baseline(variants, accuracy_variants):
+    for row in run_baseline(variants, accuracy_variants, repeat):
         err = lift_error(row["lifts"], references, stroke)
         ms = row["seconds"] / variants * 1e3
         entry = {"dt_s": row["dt_s"], "ms_per_variant": ms, "max_lift_error_pct_stroke": 100 * err,
@@ -166,10 +171,11 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.camless_speed", description=__doc__.split("\n")[0])
     parser.add_argument("--variants", type=int, default=64)
     parser.add_argument("--accuracy-variants", type=int, default=6)
+    parser.add_argument("--repeat", type=int, default=3, help="timings are the best of this many runs (a shared machine)")
     parser.add_argument("--json", action="store_true", help="one JSON object on stdout (the lines on stderr)")
     args = parser.parse_args(argv)
     log = (lambda m: print(m, file=sys.stderr)) if args.json else print
-    report = bench(log, args.variants, args.accuracy_variants)
+    report = bench(log, args.variants, args.accuracy_variants, args.repeat)
     if args.json:
         print(json.dumps(report))
     return 0
