@@ -16,8 +16,12 @@ MODEL = declare_model(
     __name__,
     description="camless engine: hydraulic valve actuators on a 1- or 4-cylinder SI engine (seed 001)",
     default_dt_s=1e-5,
-    default_tolerance=3e-5,  # the loosest that keeps the faulted population within 0.1 % of stroke (tests/test_accuracy.py)
-    variant_steps_per_s=1.5e6,  # measured with 64 variants (the run-time estimate of sims.guards)
+    # rtol = atol: the faulted population within 0.1 % of stroke, worst 0.063 % (tests/test_accuracy.py); 1e-4
+    # was not (0.19 % on its first 6 variants); 5e-5 was not tried
+    default_tolerance=3e-5,
+    # The run-time estimate of sims.guards, which counts 500 steps per simulated second under error control:
+    # 4.98 ms per variant of the 0.122 s full-throttle test (python -m benchmarks.camless_speed) is 1.2e4 of those a second.
+    variant_steps_per_s=1.2e4,
     metrics=metrics.METRICS,
     profiles=profiles,
     stroke_parameter="stroke_m",

@@ -1,4 +1,9 @@
-"""Online metrics of ``camless``: one row per variant, computed inside the kernel at every step.
+"""Online metrics of ``camless``: one row per variant, computed inside the kernel at every accepted step.
+
+Each of a variant's eight lanes (one per actuator, rhs.py) accumulates its valve's metrics and the engine's
+(hooks.extra_update: integrals weighted by the step, crossings on the step's cubic Hermite interpolant);
+model.reduce_lanes makes the variant's row: the engine metrics from the lane of actuator 0, the valve
+metrics as below over the active valves.
 
 Over the measured cycles (after the profile's warm-up cycles), over the valves of the active cylinders:
 
