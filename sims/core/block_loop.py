@@ -40,6 +40,14 @@ settings, t_end, out, col)`` over its own accumulator rows ``acc`` (after the tr
 ``window_extremes``). Only a hooks.py that declares ``N_EXTRA_ACCUMULATORS`` gets these calls rendered:
 every other kernel's source stays byte for byte what it was.
 
+Optional, for a model whose inputs switch on a state crossing, not at a time known beforehand (camless:
+the valve commands switch with the crank angle): ``next_state_event(blk, lane, stride, t, s)``, the time
+[s] (> t, +inf for none) the lane's next step must not go past, predicted from the state s at t. It is
+called at every plan and lowers the lane's next event, so a step lands on it as on a time event (and
+keeps its proposal). The model makes the switch itself at the end of the accepted step (its rhs reads
+a latched value from its own rows, which its ``extra_update`` sets), so no step integrates across it.
+Rendered only for a hooks.py that defines ``next_state_event``.
+
 The loop (per block of lanes, blocks in parallel with ``prange``; bitwise independent of the block
 size, the variant order and the thread count because a lane's arithmetic never reads another lane):
 
@@ -95,7 +103,7 @@ from .hooks import (
     FAULT_ROWS, N_DERIVED, N_OUTPUTS, N_PARAMS, N_STATES, STATE_SCALE, command_delay, derive, initial_state,
     monitor, numerically_sound, outputs, project, rhs, w_factor, w_solve,
 )
-<<EXTRA_IMPORT>>
+<<EXTRA_IMPORT>><<STATE_EVENT_IMPORT>>
 METHOD = "<<METHOD>>"  # sims.core.rosenbrock; its transformed coefficients are written out in _attempt
 STAGES = <<N_STAGES>>
 GAMMA = <<GAMMA>>
@@ -202,7 +210,7 @@ def _plan(blk, o, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events):
         _linear(blk, ROW_CH + 2, o, sup_t, sup_v, t, ev, 0.0)
         _linear(blk, ROW_CH + 4, o, dmp_t, dmp_v, t, ev, 0.0)
         _linear(blk, ROW_CH + 6, o, cmd_t, cmd_v, t, ev, 0.0)
-    t1 = t + h
+<<STATE_EVENT>>    t1 = t + h
     if t + LAND_MARGIN * h >= ev:
         t1 = ev
     _set_end(blk, o, t1)
@@ -325,9 +333,7 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
                 sup1 = channel_at(sup_t, sup_v, t1, -1)
                 stroke = blk[STROKE_ROW * W + o]
                 y_true, ym, v, aux, q = monitor(blk, o, W, t1, cmd1, sup1, s)
-                M.update(blk, acc, W, settings, t0, t1, in_holds(hold_bounds, t0, t1), y_true, ym, blk[ROW_REF0 * W + o],
-                         _frac(cmd1) * stroke, stroke, v, aux, q)
-<<EXTRA_UPDATE>>                r = rec_row[lane]
+<<TRACKING_UPDATE>><<EXTRA_UPDATE>>                r = rec_row[lane]
                 if r >= 0:
                     _record(blk, o, traces, r, rec_next, lane, record_dt, n_samples, t0, t1,
                             cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v)
@@ -512,6 +518,34 @@ EXTRA_METRIC_CALLS = {  # rendered only for a hooks.py that declares N_EXTRA_ACC
 }
 
 
+TRACKING_UPDATE = (  # the tracking metrics' update, left out for a hooks.py that declares TRACKING_METRICS = False
+    "                M.update(blk, acc, W, settings, t0, t1, in_holds(hold_bounds, t0, t1), y_true, ym, blk[ROW_REF0 * W + o],\n"
+    "                         _frac(cmd1) * stroke, stroke, v, aux, q)\n")
+
+STATE_EVENT_CALLS = {  # rendered only for a hooks.py that defines next_state_event (module docstring)
+    "STATE_EVENT_IMPORT": "from .hooks import next_state_event\n",
+    "STATE_EVENT": "    ev = min(ev, next_state_event(blk, o, W, t, _load(blk, ROW_STATE, o)))\n"
+                   "    blk[ROW_EVENT * W + o] = ev\n",
+}
+
+
+def has_state_events(hooks_file: Path) -> bool:
+    """True if a model's hooks.py defines ``next_state_event`` (read without importing it)."""
+    if not hooks_file.exists():
+        return False
+    tree = ast.parse(hooks_file.read_text())
+    return any(isinstance(node, ast.FunctionDef) and node.name == "next_state_event" for node in tree.body)
+
+
+def has_tracking_metrics(hooks_file: Path) -> bool:
+    """False if a model's hooks.py declares ``TRACKING_METRICS = False`` (read without importing it)."""
+    if not hooks_file.exists():
+        return True
+    tree = ast.parse(hooks_file.read_text())
+    return not any(isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "TRACKING_METRICS" for t in node.targets)
+                   and isinstance(node.value, ast.Constant) and node.value.value is False for node in tree.body)
+
+
 def has_extra_metrics(hooks_file: Path) -> bool:
     """True if a model's hooks.py declares ``N_EXTRA_ACCUMULATORS`` (read without importing it)."""
     if not hooks_file.exists():
@@ -521,9 +555,12 @@ def has_extra_metrics(hooks_file: Path) -> bool:
                for node in tree.body)
 
 
-def render(model: str, n_states: int, method: str = KERNEL_METHOD, extra_metrics: bool = False) -> str:
+def render(model: str, n_states: int, method: str = KERNEL_METHOD, extra_metrics: bool = False,
+           state_events: bool = False, tracking_metrics: bool = True) -> str:
     """Source of ``sims/models/<model>/kernel.py`` for a model with ``n_states`` states (``extra_metrics``:
-    with the calls of the model's own metric hooks)."""
+    with the calls of the model's own metric hooks; ``state_events``: with its next_state_event;
+    ``tracking_metrics``: False leaves out the tracking metrics' update, for a model whose metrics are all
+    its own)."""
     n = n_states
     tableau = METHODS[method]
     stages, err_lines, plan_lines = _stages_source(tableau, n)
@@ -552,10 +589,19 @@ def render(model: str, n_states: int, method: str = KERNEL_METHOD, extra_metrics
         "STROKE": "STROKE_ROW",
     }
     parts.update({key: (call if extra_metrics else "") for key, call in EXTRA_METRIC_CALLS.items()})
+    parts.update({key: (call if state_events else "") for key, call in STATE_EVENT_CALLS.items()})
+    parts["TRACKING_UPDATE"] = TRACKING_UPDATE if tracking_metrics else ""
     for key, value in parts.items():
         src = src.replace(f"<<{key}>>", value)
     src = src.replace("from .hooks import (\n", "from .hooks import (\n    COMMAND_OUTPUT, STROKE_ROW,\n", 1)
     return src
+
+
+def render_model(model: str, method: str = KERNEL_METHOD) -> str:
+    """``render`` for the model package ``model``, with the optional hooks its hooks.py declares."""
+    hooks = MODELS_ROOT / model / "hooks.py"
+    return render(model, _state_count(MODELS_ROOT / model / "rhs.py"), method, has_extra_metrics(hooks),
+                  has_state_events(hooks), has_tracking_metrics(hooks))
 
 
 def kernel_path(model: str) -> Path:
@@ -596,8 +642,7 @@ def load_kernel(package: str) -> ModuleType:
     method = os.environ.get("SIMS_KERNEL_METHOD", KERNEL_METHOD)  # another tableau only to compare methods
     if method not in METHODS:
         raise SystemExit(f"SIMS_KERNEL_METHOD={method}: not one of {', '.join(METHODS)}")
-    src = render(model, _state_count(MODELS_ROOT / model / "rhs.py"), method,
-                 has_extra_metrics(MODELS_ROOT / model / "hooks.py"))
+    src = render_model(model, method)
     path = kernel_path(model)
     if not (path.exists() and path.read_text() == src):
         try:
@@ -623,7 +668,7 @@ def main(argv=None) -> int:
     """Render every generated kernel, to read one (imports render them anyway)."""
     method = os.environ.get("SIMS_KERNEL_METHOD", KERNEL_METHOD)
     for model, n in generated_models().items():
-        src = render(model, n, method, has_extra_metrics(MODELS_ROOT / model / "hooks.py"))
+        src = render_model(model, method)
         atomic_write_bytes(kernel_path(model), src.encode())
         print(f"wrote {kernel_path(model)} ({method})")
     return 0
