@@ -24,6 +24,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+import llvmlite.binding as llvm
 import numpy as np
 import pandas as pd
 
@@ -179,6 +180,8 @@ def main(argv: list[str]) -> int:
             hashes = column_hashes(value)
         if mode == "record":
             stored[key] = hashes
+            # bitwise identity is a property of one CPU model: the test compares a case only on the CPU it was recorded on
+            stored.setdefault("_cpu_by_case", {})[key] = llvm.get_host_cpu_name()
             if kind == "diagnosis":
                 (STORE / f"{kind}_{name}.json").write_text(json.dumps(value, indent=1, sort_keys=True))
             else:
@@ -190,6 +193,9 @@ def main(argv: list[str]) -> int:
             diff = sorted(k for k in (old or {}) if old[k] != hashes.get(k)) if old else ["(not recorded)"]
             extra = sorted(set(hashes) - set(old or {}))
             status = "same" if not diff and not extra else f"CHANGED {diff[:6]} new {extra[:6]}"
+            cpu = stored.get("_cpu_by_case", {}).get(key, stored.get("_recorded_on", {}).get("cpu"))
+            if status != "same" and cpu != llvm.get_host_cpu_name():
+                status += f" (recorded on a {cpu} CPU, this one is {llvm.get_host_cpu_name()}: not comparable bitwise)"
             bad += status != "same"
             print(f"{key}: {status}", flush=True)
     return 1 if bad else 0

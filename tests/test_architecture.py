@@ -56,7 +56,7 @@ def test_generic_module_imports_no_model_package(path):
 
 
 UNIT_SUFFIXES = ("_pa", "_m", "_s", "_n", "_kg", "_m2", "_m3", "_m_s", "_m_s2", "_n_m", "_n_s_m", "_kg_m3", "_kg_m2",
-                 "_m3_s_pa", "_m3_s", "_pa_s_m3", "_1_s", "_1_m", "_rad_s", "_rpm", "_deg", "_ma", "_m3_rev", "_n_s2_m2",
+                 "_m3_s_pa", "_m3_s_pa05", "_m3_s", "_pa_s_m3", "_1_s", "_1_m", "_rad_s", "_rpm", "_deg", "_ma", "_m3_rev", "_n_s2_m2",
                  "_w", "_nm", "_cmd", "_cmd_m", "_m_m", "_gain")
 DIMENSIONLESS_ENDINGS = ("_factor", "_fraction", "_share", "_ratio", "_coefficient", "_count", "_switch",
                          "_severity", "_jam")

@@ -5,7 +5,8 @@ of every output column, first as produced by the code before the architecture re
 d56109b; the refactor left all of it bitwise the same), then re-recorded after issue 16's first physics
 changes (the commit is in the file), by ``python tests/behaviour_record.py record``. Bitwise identity is a property of one
 CPU model (the compiled kernels use its vector instructions; LAPACK picks kernels by CPU), so on another
-CPU the comparison is skipped and says why. The slowest cases (the rare-event campaign, a second
+CPU the comparison is skipped and says why (per case: ``_cpu_by_case`` names the CPU of a case re-recorded
+after an intended change, e.g. camless's move to the shared block loop in issue 13). The slowest cases (the rare-event campaign, a second
 diagnosis) are left to ``python tests/behaviour_record.py check``.
 """
 import json
@@ -25,12 +26,17 @@ SLOW = {"rare_trip.yaml", "st_lp_leakage", "st_lp_step_reference", "eha_synth_le
 CASES = [(kind, name, produce) for kind, name, produce in record.cases() if name not in SLOW]
 
 
-@pytest.mark.skipif(llvm.get_host_cpu_name() != RECORDED_CPU,
-                    reason=f"bitwise identity was recorded on a {RECORDED_CPU} CPU; this one is {llvm.get_host_cpu_name()}")
+# a case re-recorded later (after an intended change) may have been recorded on another CPU model
+CPU_BY_CASE = STORED.get("_cpu_by_case", {})
+
+
 @pytest.mark.parametrize("kind,name,produce", CASES, ids=[f"{k}/{n}" for k, n, _ in CASES])
 def test_output_is_bitwise_what_it_was(kind, name, produce):
     key = f"{kind}/{name}"
     assert key in STORED, f"{key} was never recorded"
+    cpu = CPU_BY_CASE.get(key, RECORDED_CPU)
+    if llvm.get_host_cpu_name() != cpu:
+        pytest.skip(f"{key}: bitwise identity was recorded on a {cpu} CPU; this one is {llvm.get_host_cpu_name()}")
     with tempfile.TemporaryDirectory() as tmp:
         value = produce(Path(tmp))
     if kind == "diagnosis":
