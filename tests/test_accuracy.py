@@ -69,13 +69,14 @@ def position_errors(model: str, profile_name: str, params: np.ndarray) -> np.nda
 # creep through the plastic band, a saddle-node passage, and its time shifts by ms, so a hunting cycle's
 # phase moves); 0.95 at 1e-6 and 5e-7, 0.97 at 2e-7, 1.00 at 5e-8 (worst 0.03 %) at 4.2x the steps. Radau at
 # 1e-8 is not a converged reference there either (it agrees with the 5e-6 kernel; at 1e-10 with the 5e-8
-# one). The ramps and trip populations were not measured. The metrics are closer: see
+# one). The ramps population is not met either (0.667 at the default, 0.933 at 5e-8: docs/core.md); the trip
+# population is met at the default and tested. The metrics are closer: see
 # test_stick_slip_metrics_at_the_default_tolerance and test_stick_slip_branch_converges below.
 STICK_SLIP_NOT_MET = pytest.mark.xfail(run=False, reason="issue 16 stick-slip: 52/60 within 0.1 % at the default "
                                        "tolerance on the step (worst 5.5 %); rtol 5e-8 needed (see comment)")
 POPULATIONS = [pytest.param("st_lp", "step", 60, marks=STICK_SLIP_NOT_MET),
                pytest.param("st_lp", "consecutive_ramps", 60, marks=STICK_SLIP_NOT_MET),
-               pytest.param("st_lp", "trip", 60, marks=STICK_SLIP_NOT_MET),
+               ("st_lp", "trip", 60),  # met: the closure is a fast monotonic stroke (measured 2026-12-20: 411 s)
                ("servo", "step", 60), ("eha", "step", 60), ("eha", "consecutive_ramps", 60)]
 
 
