@@ -46,20 +46,22 @@ def faulted_population(model: str, n: int, duration_s: float, seed: int) -> np.n
     return params
 
 
-def position_errors(model: str, profile_name: str, params: np.ndarray) -> np.ndarray:
-    """Max |position - Radau reference| of each variant, in fractions of its stroke (2 kHz samples)."""
+def position_errors(model: str, profile_name: str, params: np.ndarray, outputs: tuple = ("position_m",)) -> np.ndarray:
+    """Max |output - Radau reference| of each variant over ``outputs``, in fractions of its stroke (2 kHz
+    samples; the reference integrates the variant's states on the same rhs, camless's commands from the state)."""
     spec = get_model(model)
     n = params.shape[1]
     res = simulate(model, profile_name, params=params, record=tuple(range(n)))
     assert (res.status == 0).all()
     stroke = params[spec.table.names.index(spec.stroke_parameter)]
+    columns = [spec.output_names.index(name) for name in outputs]
     errors = np.empty(n)
     for i in range(n):
         trace = res.traces[i]
         ref, info = spec.solve_reference(spec, params[:, i], res.profile, trace.time_s.to_numpy(), method="Radau",
                                          rtol=1e-8, atol_scale=1e-9)
         assert info["success"]
-        errors[i] = np.max(np.abs(trace.position_m.to_numpy() - ref[:, 0])) / stroke[i]
+        errors[i] = max(np.max(np.abs(trace[spec.output_names[c]].to_numpy() - ref[:, c])) for c in columns) / stroke[i]
     return errors
 
 
@@ -89,32 +91,14 @@ def test_faulted_population_within_stated_accuracy(model, profile_name, n):
     assert errors.max() <= 0.005
 
 
-def camless_lift_errors(profile_name: str, params: np.ndarray) -> np.ndarray:
-    """Max |lift - Radau reference| of each camless variant over its eight valves, in fractions of its stroke
-    (2 kHz samples; the reference integrates the variant's 42 states with the commands from the state)."""
-    spec = get_model("camless")
-    n = params.shape[1]
-    res = simulate("camless", profile_name, params=params, record=tuple(range(n)))
-    assert (res.status == 0).all()
-    stroke = params[spec.table.names.index("stroke_m")]
-    columns = [spec.output_names.index(name) for name in spec.output_names if name.endswith("_lift_m")]
-    assert len(columns) == 8
-    errors = np.empty(n)
-    for i in range(n):
-        trace = res.traces[i]
-        ref, info = spec.solve_reference(spec, params[:, i], res.profile, trace.time_s.to_numpy(), method="Radau",
-                                         rtol=1e-8, atol_scale=1e-9)
-        assert info["success"]
-        errors[i] = max(np.max(np.abs(trace[spec.output_names[c]].to_numpy() - ref[:, c])) for c in columns) / stroke[i]
-    return errors
-
-
 def test_camless_faulted_population_within_stated_accuracy():
     """The population test for camless (lift instead of position): 60 variants, every fault family at random
     (faulted_population), the default tolerance: <= 0.1 % of stroke for >= 99 % of them, <= 0.5 % for every
     one. Measured (seed 7): worst 0.063 %, at rtol = atol = 3e-5 (camless's default)."""
     duration = get_model("camless").profiles.build_profile("full_throttle").duration_s
-    errors = camless_lift_errors("full_throttle", faulted_population("camless", 60, duration, seed=7))
+    lifts = tuple(name for name in get_model("camless").output_names if name.endswith("_lift_m"))
+    assert len(lifts) == 8
+    errors = position_errors("camless", "full_throttle", faulted_population("camless", 60, duration, seed=7), lifts)
     assert np.mean(errors <= 0.001) >= 0.99, np.sort(errors)[-5:]
     assert errors.max() <= 0.005
 
