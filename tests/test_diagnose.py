@@ -70,12 +70,13 @@ NOT_FOUND = {"stiction", "stiction@spool"}
 
 def test_hidden_effects_verdict_and_gain(cases):
     """Right means the effect and its site: the truth's candidate ("coulomb_friction@spool") is the verdict's."""
-    right = [r["candidate"] == t["effect"] for t, r in cases if t["effect"] not in NOT_FOUND]
+    found = [(t, r) for t, r in cases if t["effect"] not in NOT_FOUND]  # the effects that are found at all
+    right = [r["candidate"] == t["effect"] for t, r in found]
     lines = [f"{t['effect']:24s} -> {r['candidate']:24s} ({r['site']}) gain {r['gain_pct']:6.1f} %" for t, r in cases]
     print("\n".join(lines))
     assert np.mean(right) >= 0.90, "\n".join(lines)
     assert all(r["cause"] == "unexplained" for t, r in cases if t["effect"] in NOT_FOUND), "\n".join(lines)
-    for (t, r), ok in zip(cases, right):
+    for (t, r), ok in zip(found, right):
         if ok:
             assert r["gain_pct"] >= 50.0, f"{t['effect']}: gain {r['gain_pct']:.1f} %"
     assert {t["effect"] for t, _ in cases} == set(EFFECTS)
