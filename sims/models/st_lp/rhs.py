@@ -27,7 +27,7 @@ from ...components.chamber import cavitation_floor_rate, chamber_pressure_rate, 
 from ...components.cylinder import chamber_volumes, end_stop_force, piston_areas, pressure_force
 from ...components.friction import contaminated_friction_levels, elastoplastic_friction
 from ...components.ih_converter import first_order_lag_rate, ih_static_pressure
-from ...components.lever import lever_reflected_mass, lever_reflected_weight
+from ...components.lever import backlash_driven_position, lever_reflected_mass, lever_reflected_weight
 from ...components.orifice import orifice_flow, orifice_flow_gain
 from ...components.shutters import full_opening_spacing, guide_steam_force, steam_flow_fraction
 from ...components.spool_valve import flow_force_gain, four_way_valve_flow_force, four_way_valve_flows
@@ -107,11 +107,29 @@ def derive(blk, lane, stride):
 
 
 @jit
+def linkage_position(blk, lane, stride, y):
+    """Position of the rod pin the lever follows [m], in rod coordinates (lift = this x b / a, seed 000 eq. 2).
+
+    The rod position y through the play of the rod-lever pin joint (lever_backlash_m, total width b;
+    sims.components.lever.backlash_driven_position with s = +1): the linkage's load at the pin (the weight of
+    lever and guide, 385 N, and above the seat the fail-safe spring, >= 2 kN at the rod; both closing) holds
+    the closing flank shut, so the lever follows at y - b/2. The contact reverses only when the pin force
+    does (an opening steam force above spring and weight, a downward acceleration of the rod above the
+    linkage's load over its reflected mass, the seat): not modelled. Plus the discovery extension
+    extra_linkage_offset_m. Each is applied only when nonzero: with both at 0 this is y, bit for bit.
+    """
+    play = blk[IX.lever_backlash_m * stride + lane]
+    offset = blk[IX.extra_linkage_offset_m * stride + lane]
+    y_pin = y if play == 0.0 else backlash_driven_position(y, play, 1.0)
+    return y_pin if offset == 0.0 else y_pin + offset
+
+
+@jit
 def steam_and_spring_load(blk, lane, stride, t, y):
     """Load at the rod [N] of the fail-safe spring, the steam and the weight, and the steam-flow fraction [-].
 
     Seed 000 eq. 3's F_load: the reflected weight plus the guide's spring pack and steam force through the
-    lever (lift = y b / a). Steam: the pressure unbalance of each shutter (guide_steam_force, zero without
+    lever (lift = y b / a, y through the pin's play: linkage_position). Steam: the pressure unbalance of each shutter (guide_steam_force, zero without
     steam) plus the diagnosis extension steam_force_closed_n that fades with the steam flow.
     """
     def p(i):
@@ -120,7 +138,7 @@ def steam_and_spring_load(blk, lane, stride, t, y):
         return blk[(N_PARAMS + i) * stride + lane]
     s_sl = level_at(blk, lane, stride, t, FR.spring_loss)
     ratio = d(DX.lever_ratio)
-    lift = y * ratio
+    lift = linkage_position(blk, lane, stride, y) * ratio
     spacing = d(DX.shutter_spacing_full_m)
     frac = steam_flow_fraction(lift, p(IX.shutter_count), spacing, d(DX.inv_shutter_span))
     spring_guide = spring_pack_force(lift, p(IX.closing_spring_rate_n_m) * (1.0 - s_sl),
@@ -352,7 +370,7 @@ def outputs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     area_cap = d(DX.area_cap_m2)
     area_rod = d(DX.area_rod_side_m2)
     f_pressure = pressure_force(p1, p2, area_cap, area_rod)
-    lift = y * d(DX.lever_ratio)
+    lift = linkage_position(blk, lane, stride, y) * d(DX.lever_ratio)
     f_load, frac = steam_and_spring_load(blk, lane, stride, t, y)
     fr_rod = rod_friction(blk, lane, stride, t, v, zr)[0]
     mass = d(DX.moving_mass_kg)
@@ -370,8 +388,10 @@ def outputs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
 
 @jit
 def steam_fraction(blk, lane, stride, y):
-    """Steam-flow fraction the shutters pass at rod position y [-] (sims.components.shutters)."""
-    return steam_flow_fraction(y * blk[(N_PARAMS + DX.lever_ratio) * stride + lane], blk[IX.shutter_count * stride + lane],
+    """Steam-flow fraction the shutters pass at rod position y [-] (sims.components.shutters; the lift through
+    linkage_position)."""
+    lift = linkage_position(blk, lane, stride, y) * blk[(N_PARAMS + DX.lever_ratio) * stride + lane]
+    return steam_flow_fraction(lift, blk[IX.shutter_count * stride + lane],
                                blk[(N_PARAMS + DX.shutter_spacing_full_m) * stride + lane],
                                blk[(N_PARAMS + DX.inv_shutter_span) * stride + lane])
 
