@@ -154,20 +154,44 @@ CHAMBERS = ("cap chamber continuity", "rod chamber continuity", "piston (both ch
 # nearly the same as a leak out of one chamber (measured: a rod-chamber sqrt term of the same sign), so any
 # chamber continuity is the right equation, the feature must be the orifice-like sqrt|dp| and its size is
 # not checked.
+# Backlash (a play b in the rod-lever pin, held shut by the linkage's load: the lever follows the rod at y - b/2) is
+# written in the lever kinematics as an offset of the rod pin, expected -b/2 (the hidden truth's own relation, not
+# a fitted figure); it moves the spring's lift, so its footprint is on the load pin, not on the LVDT (2 mm: 33 N on
+# the pin, 2 um on the rod): the error above the noise is measured on the load pin.
 OUT_OF_VOCABULARY = {
     "quadratic_damping": (("rod force balance",), ("v|v|",), -1.0, True),
     "position_dependent_friction": (("rod force balance",), ("sgn(v) y/stroke",), -1.0, True),  # fails: docs/diagnosis.md
     "pressure_dependent_leakage": (CHAMBERS, ("sqrt|p1 - p2|", "sqrt|p2 - p1|"), -1.0, False),
+    "backlash": (("lever kinematics",), ("offset",), -1.0, True),  # fails: docs/diagnosis.md
 }
+# the coefficient the right term must have, from the truth's overrides (default: the hidden extension parameter itself)
+OOV_EXPECTED = {"backlash": lambda overrides: -0.5 * overrides["lever_backlash_m"]}
+OOV_CHANNEL = {"backlash": "force_n"}  # the channel whose held-out error above the noise is checked (default position_m)
+# one seed per case, fixed (the first three as they were when the cases were the sorted list's 61, 62, 63)
+OOV_SEEDS = {"position_dependent_friction": 61, "pressure_dependent_leakage": 62, "quadratic_damping": 63, "backlash": 64}
 OOV_DURATION_S = 16.8
+
+
+def _oov_hidden(effect: str, overrides: dict) -> float:
+    if effect in OOV_EXPECTED:
+        return OOV_EXPECTED[effect](overrides)
+    return [v for n, v in overrides.items() if n.startswith("extra_")][0]
 
 
 # Known failure (measured, docs/diagnosis.md): a position-dependent rod friction -F1 sgn(v) y/stroke comes out as
 # a lift-dependent load -(1.2 F1) (y/stroke)^2 (F1 = 800 and 1574 N): the test pattern reaches its high holds
 # from below and its low ones from above, so a friction growing with lift looks like a downward load growing
 # with lift; the true term fits far better (fit J 1.08 with the true baseline knobs against 9.2) but the
-# search does not reach it from the calibrated baseline. Run only when asked (DIAGNOSE_OOV_ALL=1: 2 min more).
-OOV_KNOWN_FAILURES = {"position_dependent_friction"}
+# search does not reach it from the calibrated baseline.
+# Known failure (measured, docs/diagnosis.md): backlash answers `none`, not `unexplained`: the play lightens the load at
+# the pin by k (b/a)^2 b/2 (a lower spring preload or a lighter guide on this rig), the calibration takes most of it
+# as a lighter guide (guide mass within its 10 % prior) and the slow load-pin error left is below the verdict's
+# 0.5 noise sd; with --discover the offset is found in the lever kinematics, of the right sign and size.
+# Run only when asked (DIAGNOSE_OOV_ALL=1: 3 min more).
+OOV_KNOWN_FAILURES = {
+    "position_dependent_friction": "found as a lift-dependent load (y/stroke)^2: docs/diagnosis.md",
+    "backlash": "verdict none: the calibration absorbs the play as a lighter guide (docs/diagnosis.md)",
+}
 OOV_RUN = sorted(e for e in OUT_OF_VOCABULARY if e not in OOV_KNOWN_FAILURES or os.environ.get("DIAGNOSE_OOV_ALL"))
 
 
@@ -176,9 +200,8 @@ def out_of_vocabulary_cases(tmp_path_factory):
     """One generator call for every out-of-vocabulary case run, each diagnosed with --discover."""
     tmp = tmp_path_factory.mktemp("oov")
     args = [sys.executable, "-m", "sims.diagnose.synth", "--duration", str(OOV_DURATION_S)]
-    for k, effect in enumerate(sorted(OUT_OF_VOCABULARY)):  # seeds by the full list: a case is the same either way
-        if effect in OOV_RUN:
-            args += ["--seed", str(61 + k), "--effect", effect, "--out", str(tmp / effect)]
+    for effect in OOV_RUN:  # a case's seed is its own (OOV_SEEDS): the same case either way
+        args += ["--seed", str(OOV_SEEDS[effect]), "--effect", effect, "--out", str(tmp / effect)]
     subprocess.run(args, check=True, capture_output=True)
     out = {}
     for effect in OOV_RUN:
@@ -188,31 +211,34 @@ def out_of_vocabulary_cases(tmp_path_factory):
 
 
 @pytest.mark.parametrize("effect", [
-    pytest.param(e, marks=pytest.mark.xfail(strict=True, reason="found as a lift-dependent load (y/stroke)^2: docs/diagnosis.md"))
+    pytest.param(e, marks=pytest.mark.xfail(strict=True, reason=OOV_KNOWN_FAILURES[e]))
     if e in OOV_KNOWN_FAILURES else e for e in sorted(OUT_OF_VOCABULARY)])
 def test_out_of_vocabulary_effect_is_discovered_in_its_equation(out_of_vocabulary_cases, effect):
     """No named effect explains it (`unexplained`); discovery writes a term in the right equation, on the right
-    state (feature), with the sign of the hidden effect and within 30 % of its size, which removes at least
-    half of the held-out position error above the noise; at most three terms in all."""
+    state (feature), with the sign of the hidden effect and within 30 % of its size (OOV_EXPECTED: the size the
+    truth implies), which removes at least half of the held-out error above the noise on the channel the effect
+    shows on (OOV_CHANNEL: the position, the load pin for backlash); at most three terms in all."""
     if effect not in out_of_vocabulary_cases:
         pytest.skip("a known failure, run with DIAGNOSE_OOV_ALL=1")
     truth, r = out_of_vocabulary_cases[effect]
     sites, features, sign, sized = OUT_OF_VOCABULARY[effect]
+    channel = OOV_CHANNEL.get(effect, "position_m")
     d = r["discovery"]
+    hidden = _oov_hidden(effect, truth["overrides"])
     lines = "\n".join(f"{t['site']}: {t['expression']}" for t in d["terms"]) + f"\ntrail {d['trail']}"
-    h = d.get("heldout_channels", {}).get("position_m", {})
-    print(f"\n{effect}: truth {[(n, v) for n, v in truth['overrides'].items() if n.startswith('extra_')]}\n{lines}\n"
-          f"held-out position RMSE {h.get('rmse_before', 0) * 1e6:.3g} -> {h.get('rmse_after', 0) * 1e6:.3g} um, "
+    h = d.get("heldout_channels", {}).get(channel, {})
+    print(f"\n{effect}: verdict {r['cause']}; truth {[(n, v) for n, v in truth['overrides'].items() if n not in r['baseline']['params']]}"
+          f" (expected coefficient {hidden:.4g})\n{lines}\n"
+          f"held-out {channel} RMSE {h.get('rmse_before', 0):.4g} -> {h.get('rmse_after', 0):.4g}, "
           f"excess removed {h.get('excess_removed', 0):.3f}; score {d['heldout_score']}")
     assert r["cause"] == "unexplained", r["checks"]
     found = [(t, x) for t in d["terms"] if t["site"] in sites for x in t["terms"] if x["feature"] in features]
     assert found, lines
     term, x = found[0]
-    hidden = [v for n, v in truth["overrides"].items() if n.startswith("extra_")][0]
     assert np.sign(x["coefficient"]) == sign == np.sign(hidden), lines
     if sized:
         assert x["coefficient"] == pytest.approx(hidden, rel=0.3), lines
-    assert d["heldout_channels"]["position_m"]["excess_removed"] >= 0.5, lines
+    assert d["heldout_channels"][channel]["excess_removed"] >= 0.5, lines
     assert sum(len(t["terms"]) for t in d["terms"]) <= 3
     assert d["heldout_score"]["after"] <= d["heldout_score"]["before"] - 50.0
     assert term["extension"]["usable"] and x["parameter"][0] in r["override"]

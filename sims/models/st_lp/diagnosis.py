@@ -166,6 +166,22 @@ BALANCE_SITES = {
         }},
 }
 
+def _linkage_resembles(signs: dict) -> str:
+    if signs.get("offset", 0) < 0:
+        return ("the lever sits lower on the rod than rigged: a play in the rod-lever pin held shut by the linkage's "
+                "load (backlash, b = -2 x offset), or a rigging error (not in the vocabulary)")
+    return "the lever sits higher on the rod than rigged: a rigging error of the linkage (not in the vocabulary)"
+
+
+BALANCE_SITES["lever kinematics"] = {
+    "kind": "balance", "reading": "rod-pin offset", "channel": "position_m", "resembles": _linkage_resembles,
+    "equation": "seed 000 eq. 2: lift = (y + offset) b / a, the rod-pin position the lever follows (spring, steam and "
+                "shutters see the lift)",
+    "features": {
+        "offset": {"parameter": "extra_linkage_offset_m", "scale": 1.0e-4, "symbol": "(constant)",
+                   "meaning": "an offset of the rod pin the lever follows (a play held shut, a rigging error)"},
+    }}
+
 SENSOR_SITES = {
     "LVDT output": {"channel": "position_m", "state": "position_m", "symbol": "y", "channel_unit": "m", "state_unit": "m",
                     "sensor": "LVDT", "reading": "LVDT reading",
@@ -234,11 +250,17 @@ SYNTHETIC_TEST = {
         # an orifice-like leak across the piston (a scored seal: q = k sgn(dp) sqrt|dp|, the conductance falls
         # with pressure), the same flow out of the cap chamber and into the rod chamber
         "pressure_dependent_leakage": {"extra_cap_flow_sqrt_dp_m3_s_pa05": (-5.0e-8, -2.5e-8)},
+        # play of total width b in the rod-lever pin joint (worn pin and bore), held shut by the linkage's load:
+        # the lever follows the rod at y - b/2 (sims.components.lever.backlash_driven_position), b in m. From
+        # 0.5 mm: at 0.24 mm (a 4 N lighter load at the pin, 0.8 load-pin noise sd) the calibration absorbs it
+        # as a 0.5 kg lighter guide and the discovered term pays 19 held-out score points, below the 50 kept
+        # (measured, seed 64; docs/diagnosis.md)
+        "backlash": {"lever_backlash_m": (5.0e-4, 2.0e-3)},
     },
     # the out-of-vocabulary effects' dependent parameters: name -> {dependent: (drawn parameter, factor)}
     "out_of_vocabulary_ties": {"pressure_dependent_leakage": {"extra_rod_flow_sqrt_dp_m3_s_pa05": ("extra_cap_flow_sqrt_dp_m3_s_pa05", 1.0)}},
     "signed": {"ih_zero_offset_pa", "steam_force_closed_n"},
-    "log_uniform": {"friction_coulomb_rod_n", "spool_overlap_m", "piston_leakage_m3_s_pa", "spool_clearance_conductance_m3_s_pa",
+    "log_uniform": {"lever_backlash_m", "friction_coulomb_rod_n", "spool_overlap_m", "piston_leakage_m3_s_pa", "spool_clearance_conductance_m3_s_pa",
                     "lvdt_time_constant_s", "ih_time_constant_s", "command_delay_s", "steam_force_closed_n"},
     "baseline_spread": 0.03,  # baseline parameters drawn uniformly within +-3 % of their design value
     "test_points": test_points,
