@@ -174,7 +174,7 @@ def _linkage_resembles(signs: dict) -> str:
 
 
 BALANCE_SITES["lever kinematics"] = {
-    "kind": "balance", "reading": "rod-pin offset", "channel": "position_m", "resembles": _linkage_resembles,
+    "kind": "balance", "reading": "rod-pin offset", "channel": "force_n", "resembles": _linkage_resembles,
     "equation": "seed 000 eq. 2: lift = (y + offset) b / a, the rod-pin position the lever follows (spring, steam and "
                 "shutters see the lift)",
     "features": {
