@@ -175,3 +175,22 @@ def test_nan_variant_is_flagged_and_neighbours_unchanged(rng):
     keep = np.arange(n) != 5
     assert np.array_equal(m[:, keep], clean[:, keep], equal_nan=True)
     assert (status[keep] == 0).all()
+
+
+def test_backlash_lowers_the_lift_by_half_the_play_and_the_load_by_the_spring():
+    """A play b in the rod-lever pin, held shut by the linkage's load (sims.components.lever.backlash_driven_position):
+    the valve lift is (y - b/2) b_arm / a at every sample (the lever geometry, not a fitted figure), and in the
+    holds, above the seat, the load pin reads k (b_arm / a)^2 b/2 less (the spring sees the lower lift; rate k at
+    the guide). With b = 0 the lift is y b_arm / a bit for bit."""
+    b = 2e-3
+    ratio = T.by_name["lever_valve_arm_m"].default / T.by_name["lever_rod_arm_m"].default
+    k = T.by_name["closing_spring_rate_n_m"].default
+    prof = {"level": 0.5, "seconds": 2.0}
+    plain = simulate("st_lp", "hold", n_variants=1, profile_settings=prof, record=(0,), sample_rate_hz=200).traces[0]
+    play = simulate("st_lp", "hold", n_variants=1, profile_settings=prof, record=(0,), sample_rate_hz=200,
+                    overrides={"lever_backlash_m": b}).traces[0]
+    assert np.array_equal(plain["valve_lift_m"].to_numpy(), plain["position_m"].to_numpy() * ratio)
+    np.testing.assert_allclose(play["valve_lift_m"], (play["position_m"] - 0.5 * b) * ratio, rtol=0, atol=1e-12)
+    settled = plain["time_s"].to_numpy() > 1.0
+    drop = (plain["force_n"] - play["force_n"]).to_numpy()[settled]
+    assert drop == pytest.approx(k * ratio ** 2 * 0.5 * b, rel=0.01)
