@@ -187,7 +187,7 @@ def _oov_hidden(effect: str, overrides: dict) -> float:
 # the pin by k (b/a)^2 b/2 (a lower spring preload or a lighter guide on this rig), the calibration takes most of it
 # as a lighter guide (guide mass within its 10 % prior) and the slow load-pin error left is below the verdict's
 # 0.5 noise sd; with --discover the offset is found in the lever kinematics, of the right sign and size.
-# Run only when asked (DIAGNOSE_OOV_ALL=1: 3 min more).
+# Run only when asked (DIAGNOSE_OOV_ALL=1: 2.5 min more, measured 351 s against 207 s).
 OOV_KNOWN_FAILURES = {
     "position_dependent_friction": "found as a lift-dependent load (y/stroke)^2: docs/diagnosis.md",
     "backlash": "verdict none: the calibration absorbs the play as a lighter guide (docs/diagnosis.md)",
