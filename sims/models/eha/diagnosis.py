@@ -70,6 +70,9 @@ ADDED_EFFECTS = ("load_circuit_air", "load_circuit_leakage")
 # and the chambers' continuity, through the parameter table's discovery-extension rows (0 in the physical
 # model; rhs.py adds them). Each term: the feature's symbol, the fit's unit step, the scan values the fit may
 # start from (both signs: the shape is what discovery must find), and the nearest vocabulary effect by sign.
+# The issue's libraries less two features the baseline already has: v (the viscous friction knob) and a
+# laminar cross flow (the named internal_leakage). No sensor site: the position is an encoder count (its gain
+# is exact) and the pressure offsets are fitted per run as conditions.
 DISCOVERY_SITES = {
     "rod force balance": {
         "equation": "m y'' = p1 A1 - p2 A2 - friction - load + stops + extra rod force",
@@ -96,6 +99,15 @@ DISCOVERY_SITES = {
                 "resembles": lambda c: ("a pressure-dependent force against extension: seal friction growing with the "
                                         "pressure, or a smaller effective cap area (not in the vocabulary)" if c < 0
                                         else "a larger effective cap area than the table's (not in the vocabulary)")},
+            "ext_rod_force_position_squared_n": {
+                "symbol": "(y/stroke)^2", "unit": 200.0, "scan": (-5000.0, -1500.0, -500.0, 500.0, 1500.0, 5000.0),
+                "resembles": lambda c: ("a load growing faster than linearly along the stroke (not in the vocabulary)"
+                                        if c < 0 else "a force pushing out, growing along the stroke (not in the vocabulary)")},
+            "ext_rod_force_near_stop_n": {
+                "symbol": "(1 - (y - y_stop)/(0.1 stroke))^2 near the retracted stop", "unit": 200.0,
+                "scan": (-5000.0, -1500.0, -500.0, 500.0, 1500.0, 5000.0),
+                "resembles": lambda c: ("a cushion or seat force near the retracted stop (not in the vocabulary)" if c > 0
+                                        else "a force pulling in near the retracted stop (not in the vocabulary)")},
         },
     },
     "chamber continuity": {
@@ -106,6 +118,10 @@ DISCOVERY_SITES = {
                 "symbol": "sgn(p1 - p2) sqrt|p1 - p2|", "unit": 1e-10, "scan": (-5e-10, 1e-10, 5e-10, 2e-9),
                 "resembles": lambda c: ("internal_leakage through an orifice (turbulent law, where the vocabulary's is "
                                         "laminar)" if c > 0 else "a flow against the pressure difference (no physical reading)")},
+            "ext_cross_flow_position_sqrt_m3_s_pa05": {
+                "symbol": "(y/stroke) sgn(p1 - p2) sqrt|p1 - p2|", "unit": 1e-10, "scan": (-5e-10, 1e-10, 5e-10, 2e-9),
+                "resembles": lambda c: ("internal_leakage that grows along the stroke (a scored bore; not in the "
+                                        "vocabulary)" if c > 0 else "a flow against the pressure difference (no physical reading)")},
         },
     },
 }

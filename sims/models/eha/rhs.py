@@ -181,6 +181,15 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
         f_p2 += stiff2 * q_x
         j_p1 -= stiff1 * abs(dq_x)
         j_p2 -= stiff2 * abs(dq_x)
+    # the same orifice-like cross flow growing along the stroke, theta (y/stroke) sgn(dp) sqrt|dp| [m^3/s]
+    # (a clearance that opens with the rod's travel: a scored bore)
+    k_xy = p(IX.ext_cross_flow_position_sqrt_m3_s_pa05)
+    if k_xy != 0.0:
+        q_x, dq_x = orifice_flow(k_xy * (y / stroke), p1 - p2, p(IX.load_leakage_transition_pa))
+        f_p1 -= stiff1 * q_x
+        f_p2 += stiff2 * q_x
+        j_p1 -= stiff1 * abs(dq_x)
+        j_p2 -= stiff2 * abs(dq_x)
 
     # --- rod: m y'' = p1 A1 - p2 A2 - friction - load + stops ----------------------------------------------
     coulomb = p(IX.friction_coulomb_n) + s_cf * p(IX.contamination_friction_force_n)
@@ -192,7 +201,10 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     j_v = (dstop - dfr) * inv_m
     # discovery extensions (0 in the physical model): an extra rod force [N], + in extension,
     # theta_1 sgn(v) + theta_2 sgn(v) y/stroke + theta_3 v|v| + theta_4 y/stroke + theta_5 (p1 - p2)
-    # (sgn smoothed as the friction's; theta_5 enters the (v, p1, p2) couplings of the Jacobian)
+    # + theta_6 (y/stroke)^2 + theta_7 (1 - d)^2 for d = (y - stop_low)/(0.1 stroke) < 1 (a force within 10 % of
+    # the stroke of the retracted stop, 0 beyond: a cushion or a seat), as st_lp's library
+    # (sgn smoothed as the friction's; theta_5 enters the (v, p1, p2) couplings of the Jacobian; the position
+    # terms' y-derivatives are left out of the W-method's Jacobian approximation, as theta_4's)
     e_sign = p(IX.ext_rod_force_sign_n)
     e_sign_y = p(IX.ext_rod_force_sign_position_n)
     e_v2 = p(IX.ext_rod_force_velocity_squared_n_s2_m2)
@@ -203,6 +215,12 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
         frac = y / stroke
         f_v += (sg * (e_sign + e_sign_y * frac) + e_v2 * v * abs(v) + e_y * frac + e_dp * (p1 - p2)) * inv_m
         j_v += ((e_sign + e_sign_y * frac) * dsg * d(DX.inv_smoothing) + 2.0 * e_v2 * abs(v)) * inv_m
+    e_y2 = p(IX.ext_rod_force_position_squared_n)
+    e_stop = p(IX.ext_rod_force_near_stop_n)
+    if (e_y2 != 0.0) | (e_stop != 0.0):
+        frac = y / stroke
+        near = min(max(1.0 - (y - p(IX.stop_low_m)) / (0.1 * stroke), 0.0), 1.0)
+        f_v += (e_y2 * frac * frac + e_stop * near * near) * inv_m
 
     # --- load circuit: trapped-oil spring between the relief limits -------------------------------------
     # dF/dt = k(F) (v - q_leak / A_L): the chamber of the loading cylinder that the motion compresses,
