@@ -213,7 +213,7 @@ def test_only_a_model_declaring_extra_metrics_gets_their_calls_rendered():
     for model, n in block_loop.generated_models().items():
         has = block_loop.has_extra_metrics(block_loop.MODELS_ROOT / model / "hooks.py")
         src = block_loop.render(model, n, extra_metrics=has)
-        assert has == (model == MODEL)
+        assert has == (model in (MODEL, "camless"))  # camless: its engine and valve metrics (issue 13)
         assert ("extra_update" in src) == has and "<<" not in src
         if not has:
             assert src == block_loop.render(model, n)
