@@ -240,3 +240,14 @@ def test_discovery_finds_friction_rising_along_the_stroke(tmp_path):
     assert -6000.0 * 1.1 <= first["coefficient"] <= -1500.0
     assert r["discovery"]["heldout"]["gain_pct"] >= 10.0            # the adoption margin; measured 14.5 %
     assert r["discovery"]["extension"]["parameters"] == {"ext_rod_force_sign_position_n": first["coefficient"]}
+
+
+@pytest.mark.parametrize("argv,key", [(["--fit-runs", "eha_9_9"], "--fit-runs"), (["--max-effects", "-1"], "--max-effects"),
+                                      (["--data-dir", "/nonexistent"], "/nonexistent/eha_1_4.csv")])
+def test_calibration_tool_bad_input_is_one_line(tmp_path, capsys, argv, key):
+    """Bad arguments of the calibration tool: one line naming the argument or file, exit 2, no output written."""
+    out = tmp_path / "out.json"
+    assert C.main(argv + ["--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and key in err[0]
+    assert not out.exists()

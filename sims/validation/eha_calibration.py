@@ -18,6 +18,8 @@ import time
 from pathlib import Path
 
 from ..diagnose import forward_selection as fs
+from ..io import atomic_write_text
+from ..parameters import InputError
 from ..models import get_model
 from ..models.eha.data import controller_from_data, read_run, run_conditions
 
@@ -55,7 +57,18 @@ def main(argv=None) -> int:
                     help="comma-separated fit runs, each fitted in turn (a+b: fitted together); the others are held out")
     ap.add_argument("--max-effects", type=int, default=3)
     ap.add_argument("--discover", action="store_true", help="then discovery on top of each fit (correction terms)")
-    args = ap.parse_args(argv)
+    ap.set_defaults(func=calibrate)
+    from ..cli import run_cli  # bad input: one line naming the file or argument, exit 2 (as sims and fmea)
+    return run_cli(ap, argv)
+
+
+def calibrate(args) -> int:
+    """Every fit of --fit-runs in turn, the others held out; the JSON written atomically at the end."""
+    for name in args.fit_runs.replace("+", ",").split(","):
+        if name not in RUN_NAMES:
+            raise InputError(f"--fit-runs: {name!r} is not one of the shared runs ({', '.join(RUN_NAMES)})")
+    if args.max_effects < 0:
+        raise InputError(f"--max-effects: must be >= 0, got {args.max_effects}")
     t0 = time.time()
     out = {"conditions": {}, "black_box": {}, "diagnoses": {}}
     n_sim = 0
@@ -90,7 +103,7 @@ def main(argv=None) -> int:
         n_sim += problem.n_sim
     out["simulations"] = n_sim
     out["elapsed_s"] = time.time() - t0
-    Path(args.out).write_text(json.dumps(out, indent=1, default=float))
+    atomic_write_text(Path(args.out), json.dumps(out, indent=1, default=float))
     print(f"wrote {args.out} ({n_sim} variant simulations, {out['elapsed_s']:.0f} s)")
     return 0
 
