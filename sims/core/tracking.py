@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -20,7 +21,9 @@ from . import metrics as M
 from .solver import Solver
 
 DEFAULT_RECORD_DT_S = 5e-4  # s: traces at the seed rig's 2 kHz unless asked otherwise
-DEFAULT_BLOCK = 32  # lanes per block: a multiple of the SIMD width (sims.core.block_loop)
+# variants per parallel task of the block loop (sims.core.block_loop: each task keeps LANE_CHUNKS x 16 lanes busy,
+# a lane taking the task's next variant when its own finishes); measured in benchmarks/step_sharing.py
+DEFAULT_BLOCK = 256
 
 # Metrics that only exist for some profiles (NaN otherwise): a criterion on them needs that profile.
 PROFILE_METRICS = {"rise_time_s": "step", "settling_time_s": "step", "overshoot_pct": "step", "trip_closure_time_s": "trip", "trip_flow_closure_time_s": "trip"}
@@ -44,15 +47,6 @@ def metric_applicable(metric: str, profile: Profile) -> str | None:
     if need == "step" and profile.step_time_s < 0 or need == "trip" and profile.trip_time_s < 0:
         return f"it has no {need}"
     return None
-
-
-def pad_columns(params: np.ndarray, block: int) -> np.ndarray:
-    """Pad to a whole number of blocks by repeating the last variant (padding lanes are discarded)."""
-    n = params.shape[1]
-    n_pad = int(math.ceil(n / block)) * block
-    if n_pad == n:
-        return np.ascontiguousarray(params)
-    return np.ascontiguousarray(np.concatenate([params, np.repeat(params[:, -1:], n_pad - n, axis=1)], axis=1))
 
 
 def kernel_events(profile: Profile, settings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -87,18 +81,21 @@ def run_kernel(spec, params: np.ndarray, profile: Profile, solver, settings: np.
     if record_dt_s is None:
         record_dt_s = solver.fixed_dt_s or DEFAULT_RECORD_DT_S
     n_samples = int(math.floor(profile.duration_s / record_dt_s + 1e-9)) + 1
-    padded = pad_columns(params, block)
+    params = np.ascontiguousarray(params, dtype=np.float64)
     record_cols = np.array(sorted(set(int(r) for r in record)), dtype=np.int64)
     traces = np.full((record_cols.size, len(spec.output_names), n_samples if record_cols.size else 1), np.nan)
-    metrics_out = np.empty((len(spec.metrics), padded.shape[1]))
-    status = np.zeros(padded.shape[1], dtype=np.int64)
-    stats = np.zeros((4, padded.shape[1]))
+    metrics_out = np.empty((len(spec.metrics), n))
+    status = np.zeros(n, dtype=np.int64)
+    stats = np.zeros((4, n))
     events, holds = kernel_events(profile, settings)
     f = np.ascontiguousarray
-    spec.kernel.run_blocks(padded, f(profile.command_times), f(profile.command_ma), f(profile.supply_times),
-                           f(profile.supply_factor), f(profile.dump_times), f(profile.dump_open), events, holds,
-                           np.ascontiguousarray(settings, dtype=np.float64), solver.vector(), float(profile.duration_s),
-                           block, record_cols, float(record_dt_s), traces, metrics_out, status, stats)
+    # blocks handed out one at a time (Numba's default gives each thread n_blocks / threads up front): a block's
+    # cost depends on its variants' faults, and a thread that drew cheap ones takes the next block instead of waiting
+    with numba.parallel_chunksize(1):
+        spec.kernel.run_blocks(params, f(profile.command_times), f(profile.command_ma), f(profile.supply_times),
+                               f(profile.supply_factor), f(profile.dump_times), f(profile.dump_open), events, holds,
+                               np.ascontiguousarray(settings, dtype=np.float64), solver.vector(), float(profile.duration_s),
+                               block, record_cols, float(record_dt_s), traces, metrics_out, status, stats)
     step_stats = {"steps_accepted": stats[0, :n].astype(np.int64), "steps_rejected": stats[1, :n].astype(np.int64),
                   "error_estimate_max": stats[2, :n], "idle_attempts": stats[3, :n].astype(np.int64)}
     return metrics_out[:, :n], status[:n], record_cols, traces, step_stats

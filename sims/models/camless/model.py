@@ -15,7 +15,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ...core import metrics as M
-from ...core.tracking import DEFAULT_RECORD_DT_S, as_solver, pad_columns
+from ...core.tracking import DEFAULT_RECORD_DT_S, as_solver
 from . import hooks
 from .rhs import (
     ACT0, AP_STROKE, L_ACTUATOR, L_LOAD, L_OMEGA0, L_THETA0, L_THROTTLE, N_ACT, N_ACT_STATES, N_DERIVED, N_LANE_OUTPUTS,
@@ -101,7 +101,7 @@ def kernel_events(profile, settings: np.ndarray) -> np.ndarray:
 
 
 def run_kernel(spec, params: np.ndarray, profile, solver, settings: np.ndarray, record: tuple = (),
-               record_dt_s: float | None = None, block: int = 32):
+               record_dt_s: float | None = None, block: int = 512):
     """Returns (metrics (N_METRICS, n), status (n,), record_cols, traces (n_rec, N_OUTPUTS, n_samples), stats).
 
     ``solver``: error control (rtol, atol) or a fixed step; ``block``: lanes per block (8 per variant).
@@ -111,7 +111,7 @@ def run_kernel(spec, params: np.ndarray, profile, solver, settings: np.ndarray, 
     if record_dt_s is None:
         record_dt_s = solver.fixed_dt_s or DEFAULT_RECORD_DT_S
     n_samples = int(math.floor(profile.duration_s / record_dt_s + 1e-9)) + 1
-    lanes = pad_columns(lane_parameters(params, profile), block)
+    lanes = np.ascontiguousarray(lane_parameters(params, profile), dtype=np.float64)
     record_cols = np.array(sorted(set(int(r) for r in record)), dtype=np.int64)
     record_lanes = (N_ACT * record_cols[:, None] + np.arange(N_ACT)[None, :]).ravel().astype(np.int64)
     lane_traces = np.full((record_lanes.size, N_LANE_OUTPUTS, n_samples if record_lanes.size else 1), np.nan)
@@ -122,9 +122,10 @@ def run_kernel(spec, params: np.ndarray, profile, solver, settings: np.ndarray, 
     events = kernel_events(profile, settings)
     no_channel_t = np.zeros(1)
     no_channel_v = np.zeros(1)
-    spec.kernel.run_blocks(lanes, no_channel_t, np.full(1, 4.0), no_channel_t, np.ones(1), no_channel_t, no_channel_v,
-                           events, np.zeros(0), full_settings, solver.vector(), float(profile.duration_s), block,
-                           record_lanes, float(record_dt_s), lane_traces, metrics_out, status, stats)
+    with numba.parallel_chunksize(1):  # blocks one at a time, as sims.core.tracking.run_kernel
+        spec.kernel.run_blocks(lanes, no_channel_t, np.full(1, 4.0), no_channel_t, np.ones(1), no_channel_t, no_channel_v,
+                               events, np.zeros(0), full_settings, solver.vector(), float(profile.duration_s), block,
+                               record_lanes, float(record_dt_s), lane_traces, metrics_out, status, stats)
     metrics, failed = reduce_lanes(metrics_out[M.N_METRICS:, :N_ACT * n], status, n)
     per_variant = stats[:, :N_ACT * n].reshape(4, n, N_ACT)
     step_stats = {"steps_accepted": per_variant[0].sum(axis=1).astype(np.int64),
