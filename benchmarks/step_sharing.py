@@ -1,30 +1,59 @@
-"""Per-lane steps against one shared step per block, at the default tolerance (st_lp, faulted population).
+"""How the lanes of a block step: per-lane steps with lane refill (the kernels' way), per-lane steps
+without refill, and one shared step per block; at the default tolerance (st_lp, faulted population).
 
-    python benchmarks/step_sharing.py
+    python benchmarks/step_sharing.py [N_VARIANTS]
 
-512 variants of tests/test_accuracy.py's faulted population (every fault family at random, the shipped
-tolerances) on the consecutive ramps and the step: wall time per variant (best of 2), attempts per
-variant and the fraction of idle lane-attempts (lanes whose variant finished while others of their
-block still step). Run from the repository root.
+N_VARIANTS (default 1024) variants of tests/test_accuracy.py's faulted population (every fault family at
+random, the shipped tolerances) on the consecutive ramps and the step, all three arrangements in one run
+(the machine's noise hits them alike): wall time per variant, attempts per variant and the fraction of idle
+lane-attempts (lanes whose variant finished while others of their block still step).
+
+- ``refill``: blocks of sims.core.tracking.DEFAULT_BLOCK variants on LANE_CHUNKS x 16 lanes; a lane whose
+  variant finishes takes the block's next one, so lanes idle only at the block's end;
+- ``no refill``: blocks of 32 variants on 32 lanes (the block loop before refill: a block runs until its
+  slowest variant ends);
+- ``shared``: blocks of 32 variants on one step, the smallest any lane needs.
+
+The metrics of ``refill`` and ``no refill`` are checked bitwise equal (a lane never reads another lane).
+Run from the repository root.
 """
-import time, numpy as np
-from sims import simulate
-from sims.core.solver import Solver
-from sims.simulate import run_kernel, metric_settings
-from sims.models import get_model
 import sys
-sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "tests"))
-from test_accuracy import faulted_population, position_errors
-spec = get_model("st_lp")
-for prof_name in ("consecutive_ramps", "step"):
-    prof = spec.profiles.build_profile(prof_name)
-    P = faulted_population("st_lp", 512, prof.duration_s, seed=3)
-    for shared in (False, True):
-        s = Solver(shared_step=shared)
-        run_kernel("st_lp", P[:, :32], prof, s, metric_settings(prof, model="st_lp"), ())
-        best = 1e9
-        for _ in range(2):
-            t0 = time.perf_counter(); m, st, _c, _t, stats = run_kernel("st_lp", P, prof, s, metric_settings(prof, model="st_lp"), ()); best = min(best, time.perf_counter() - t0)
-        att = stats["steps_accepted"].sum() + stats["steps_rejected"].sum()
-        idle = stats["idle_attempts"].sum() / (att + stats["idle_attempts"].sum())
-        print(f"{prof_name} shared={shared}: {best/512*1e3:.3f} ms/variant, attempts/variant {att/512:.0f}, idle lane-attempts {idle*100:.1f} %, failed {int((st!=0).sum())}", flush=True)
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from test_accuracy import faulted_population  # noqa: E402
+
+from sims.core.solver import Solver  # noqa: E402
+from sims.core.tracking import DEFAULT_BLOCK  # noqa: E402
+from sims.models import get_model  # noqa: E402
+from sims.simulate import metric_settings, run_kernel  # noqa: E402
+
+ARRANGEMENTS = (("refill", Solver(), DEFAULT_BLOCK), ("no refill", Solver(), 32), ("shared", Solver(shared_step=True), 32))
+
+
+def main(n: int) -> None:
+    spec = get_model("st_lp")
+    for prof_name in ("consecutive_ramps", "step"):
+        prof = spec.profiles.build_profile(prof_name)
+        P = faulted_population("st_lp", n, prof.duration_s, seed=3)
+        settings = metric_settings(prof, model="st_lp")
+        run_kernel("st_lp", P[:, :32], prof, Solver(), settings, ())  # compile outside the timing
+        metrics = {}
+        for name, solver, block in ARRANGEMENTS:
+            t0 = time.perf_counter()
+            m, status, _c, _t, stats = run_kernel("st_lp", P, prof, solver, settings, (), None, block)
+            wall = time.perf_counter() - t0
+            metrics[name] = m
+            att = stats["steps_accepted"].sum() + stats["steps_rejected"].sum()
+            idle = stats["idle_attempts"].sum() / (att + stats["idle_attempts"].sum())
+            print(f"{prof_name} {name} (block {block}): {wall / n * 1e3:.3f} ms/variant, attempts/variant {att / n:.0f}, "
+                  f"idle lane-attempts {idle * 100:.1f} %, failed {int((status != 0).sum())}", flush=True)
+        same = np.array_equal(metrics["refill"], metrics["no refill"], equal_nan=True)
+        print(f"{prof_name}: refill and no refill bitwise equal: {same}", flush=True)
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 1024)

@@ -140,21 +140,26 @@ def test_deenergisation_closes_valve_and_load_pin_reads_moving_weight():
     assert abs(tr.force_pressure_n.iloc[-1]) < 0.01 * weight
 
 
-def _metrics_for(params, block=32, threads=None):
+def _metrics_for(params, block=32, threads=None, record=()):
     prof = build_profile("consecutive_ramps", duration_s=6.0)
     if threads:
         set_num_threads(threads)
-    m, status, _c, _t, _st = run_kernel("st_lp", params, prof, Solver(), metric_settings(prof, model="st_lp"), (), None, block)
-    return m, status
+    m, status, _c, traces, _st = run_kernel("st_lp", params, prof, Solver(), metric_settings(prof, model="st_lp"), record,
+                                            None, block)
+    return (m, status, traces) if record else (m, status)
 
 
 def test_bitwise_identical_across_block_size_order_and_threads(rng):
+    """Block 32: 32 variants on the block's 32 lanes; 8: 8 on 16 (padding lanes); 64 and the default 256: 50
+    variants on 32 lanes, so lanes take a second variant when their first finishes (lane refill). The metrics
+    and the traces of refilled variants (40, 49) are bitwise those of block 32."""
     n = 50
     params = T.build(n, random_variants(rng, n))
-    ref, _ = _metrics_for(params, block=32, threads=2)
-    for block in (8, 16, 64):
-        m, _ = _metrics_for(params, block=block)
-        assert np.array_equal(m, ref, equal_nan=True)
+    ref, _, ref_traces = _metrics_for(params, block=32, threads=2, record=(3, 40, 49))
+    for block in (8, 16, 64, 256):
+        m, _, traces = _metrics_for(params, block=block, record=(3, 40, 49))
+        assert np.array_equal(m, ref, equal_nan=True), block
+        assert np.array_equal(traces, ref_traces, equal_nan=True), block
     order = rng.permutation(n)
     m, _ = _metrics_for(params[:, order])
     assert np.array_equal(m, ref[:, order], equal_nan=True)
@@ -164,12 +169,13 @@ def test_bitwise_identical_across_block_size_order_and_threads(rng):
 
 
 def test_nan_variant_is_flagged_and_neighbours_unchanged(rng):
-    n = 12
+    """40 variants on one block's 32 lanes: the NaN variant's lane fails at once and takes variant 32."""
+    n = 40
     params = T.build(n, random_variants(rng, n))
-    clean, status_clean = _metrics_for(params)
+    clean, status_clean = _metrics_for(params, block=256)
     broken = params.copy()
     broken[T.names.index("oil_bulk_modulus_pa"), 5] = np.nan
-    m, status = _metrics_for(broken)
+    m, status = _metrics_for(broken, block=256)
     assert status[5] == 1 and status_clean[5] == 0
     assert np.isnan(m[:, 5]).all()
     keep = np.arange(n) != 5

@@ -58,7 +58,12 @@ size, the variant order and the thread count because a lane's arithmetic never r
 2. attempt (the SIMD loop over lanes): one Rosenbrock-W step (sims.core.rosenbrock) with its embedded error
    estimate; accepted or rejected per lane by a select, so lanes keep their own time and step;
 3. per lane: on acceptance the health check, the metrics over [t0, t1] (sims.core.metrics.update)
-   and the trace samples inside the step; then the next step size from the controller.
+   and the trace samples inside the step; then the next step size from the controller;
+4. refill: a lane whose variant has finished (t_end reached or flagged) writes its results and takes the
+   block's next variant, so a block of many variants keeps its LANE_CHUNKS x W lanes busy and lanes idle
+   only at its end (a faulted variant can take 100x the steps of a healthy one; without refill 70-80 % of
+   the lane-attempts of a faulted population were idle: benchmarks/step_sharing.py). Under a shared step
+   (Solver.shared_step, a comparison only) every variant of the block is in flight at once, no refill.
 
 Dense output between the step's ends is linear (the chord): it deviates from a smooth y by at most
 h^2 |y''| / 8. Steps are at most ``Solver.h_max_s`` (20 ms) and end on every profile breakpoint, so
