@@ -11,7 +11,10 @@ hand-edited. What the reader estimates, and how:
   channel's -18.333 bar intercept is off by -0.2 to -1.0 bar in the shared runs);
 * the load level of the run (the second circuit's pressure setting is not logged): the median
   piston force p1 A1 - p2 A2 on the steady part of the extension ramps, and p2 A2 - p1 A1 on the
-  retraction ramps, less the model's viscous friction at the median ramp speed;
+  retraction ramps, less the model's viscous friction at the median ramp speed and less the rod force
+  of any discovery term of the parameter set being simulated (``rod_force_terms``, see
+  ``run_conditions``): the load is what the rod's force balance leaves on a steady ramp, so a term the
+  model is given is not also counted in the load;
 * the controller's gain, direction ratio and saturation, by least squares of motor_cmd on the
   logged error reference - position (``controller_from_data``).
 
@@ -112,22 +115,68 @@ def read_run(path: str | Path) -> Run:
                0.0, float(np.mean(p2[rest]) - acc), acc, str(path))
 
 
-def run_conditions(run: Run, viscous_n_s_m: float, window: np.ndarray | None = None) -> dict:
+# The discovery extension rows of the rod force balance (rhs.py: m y'' = p1 A1 - p2 A2 - friction - load + stops
+# + extra, extra + in extension) that run_conditions takes out of the load estimate.
+ROD_FORCE_TERMS = ("ext_rod_force_sign_n", "ext_rod_force_sign_position_n", "ext_rod_force_velocity_squared_n_s2_m2",
+                   "ext_rod_force_position_n", "ext_rod_force_pressure_m2", "ext_rod_force_position_squared_n",
+                   "ext_rod_force_near_stop_n")
+
+
+def extra_rod_force(run: Run, terms: dict, sign: int, speed_m_s: float, mask: np.ndarray,
+                    stroke_m: float = TABLE.by_name["cylinder_stroke_m"].default,
+                    stop_low_m: float = TABLE.by_name["stop_low_m"].default) -> np.ndarray:
+    """The extension rows' extra rod force [N] (+ in extension) at the ramp samples ``mask`` of one direction,
+    as rhs.py writes it, from the measured position and offset-corrected pressures:
+
+        theta_1 sgn(v) + theta_2 sgn(v) y/stroke + theta_3 v|v| + theta_4 y/stroke + theta_5 (p1 - p2)
+        + theta_6 (y/stroke)^2 + theta_7 (1 - d)^2,  d = (y - y_stop) / (0.1 stroke) clipped to [0, 1]
+
+    with sgn(v) = ``sign`` (a steady ramp samples the rod moving in the ramp's direction, far above the sgn's
+    0.2 mm/s smoothing) and v|v| = sign speed^2 at the ramp's median speed (as the viscous friction is taken).
+    """
+    y = run.position_m[mask]
+    frac = y / stroke_m
+    dp = (run.p1_pa[mask] - run.p1_offset_pa) - (run.p2_pa[mask] - run.p2_offset_pa)
+    near = np.clip(1.0 - (y - stop_low_m) / (0.1 * stroke_m), 0.0, 1.0)
+    t = {n: float(terms.get(n, 0.0)) for n in ROD_FORCE_TERMS}
+    return (sign * (t["ext_rod_force_sign_n"] + t["ext_rod_force_sign_position_n"] * frac)
+            + t["ext_rod_force_velocity_squared_n_s2_m2"] * sign * speed_m_s ** 2
+            + t["ext_rod_force_position_n"] * frac + t["ext_rod_force_pressure_m2"] * dp
+            + t["ext_rod_force_position_squared_n"] * frac ** 2 + t["ext_rod_force_near_stop_n"] * near ** 2)
+
+
+def run_conditions(run: Run, viscous_n_s_m: float, window: np.ndarray | None = None,
+                   rod_force_terms: dict | None = None, stroke_m: float = TABLE.by_name["cylinder_stroke_m"].default,
+                   stop_low_m: float = TABLE.by_name["stop_low_m"].default) -> dict:
     """Parameter overrides this run fixes: offsets, accumulator pressure and load level (see module docstring).
 
     ``window``: mask of the samples the load level may be estimated from (default: the whole run).
+    ``rod_force_terms``: the discovery extension rows of the parameter set the conditions are for
+    (``ROD_FORCE_TERMS`` -> coefficient, SI). On a steady ramp the rod's force balance (rhs.py, inertia
+    neglected) is 0 = F_p - c v - F_load + F_extra, so the load opposing the ramp's direction s (+1 extension,
+    -1 retraction) is
+
+        F_load,s = median(s (F_p + F_extra)) - c |v|  [N],  F_p = (p1 - o1) A1 - (p2 - o2) A2
+
+    over the ramp's steady samples (c: viscous friction [N s/m], |v| the median ramp speed [m/s]). Without
+    extension terms F_extra = 0 and this is the reader's estimate bit for bit; with them, a friction the
+    term carries is not counted a second time in the load.
     """
     v = np.gradient(run.position_m, run.time_s)
     force = (run.p1_pa - run.p1_offset_pa) * AREA_A - (run.p2_pa - run.p2_offset_pa) * AREA_B
     out = {"sensor_p1_offset_pa": run.p1_offset_pa, "sensor_p2_offset_pa": run.p2_offset_pa,
            "accumulator_pressure_pa": run.accumulator_pa}
+    terms = {n: c for n, c in (rod_force_terms or {}).items() if n in ROD_FORCE_TERMS and c != 0.0}
     for sign, name in ((1, "load_extend_force_n"), (-1, "load_retract_force_n")):
         m = run.ramps(sign) if window is None else run.ramps(sign) & window
         if m.sum() < 100:
             out[name] = TABLE.by_name[name].default
             continue
         speed = float(np.median(np.abs(v[m])))
-        out[name] = float(max(sign * np.median(force[m]) - viscous_n_s_m * speed, 0.0))
+        ramp_force = force[m]
+        if terms:
+            ramp_force = ramp_force + extra_rod_force(run, terms, sign, speed, m, stroke_m, stop_low_m)
+        out[name] = float(max(sign * np.median(ramp_force) - viscous_n_s_m * speed, 0.0))
     return out
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from ...diagnose.setup import DiagnosisSetup
 from ...parameters import InputError
-from .data import RAMP_SPEED_M_S, Run, controller_from_data, read_run, run_conditions
+from .data import RAMP_SPEED_M_S, ROD_FORCE_TERMS, Run, controller_from_data, read_run, run_conditions
 
 DT_S = 2e-4               # the calibration's fixed step
 WARMUP_S = 0.5
@@ -174,9 +174,14 @@ def estimate_controller(runs: list[Run], windows: list[np.ndarray]) -> dict:
 
 
 def conditions(run: Run, spec, values: dict, window: np.ndarray | None) -> dict:
-    """The run's offsets, accumulator pressure and load level, with the viscous friction of ``values``."""
-    viscous = values.get("viscous_friction_n_s_m", spec.table.by_name["viscous_friction_n_s_m"].default)
-    return run_conditions(run, viscous, window)
+    """The run's offsets, accumulator pressure and load level, with the viscous friction of ``values`` and the
+    rod force of its discovery terms taken out of the load (``data.run_conditions``): a discovered term is
+    fitted jointly with the load level it implies."""
+    table = spec.table.by_name
+    viscous = values.get("viscous_friction_n_s_m", table["viscous_friction_n_s_m"].default)
+    terms = {n: values[n] for n in ROD_FORCE_TERMS if values.get(n, 0.0) != 0.0}
+    return run_conditions(run, viscous, window, terms, values.get("cylinder_stroke_m", table["cylinder_stroke_m"].default),
+                          values.get("stop_low_m", table["stop_low_m"].default))
 
 
 def synthesise(argv) -> int:
