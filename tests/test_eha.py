@@ -214,18 +214,40 @@ def test_synthetic_hidden_effect_is_found(effect, tmp_path):
         assert r["gain_pct"] >= 50.0      # measured 92 / 70 / 99 %
 
 
+def test_load_estimate_takes_the_discovered_friction_out(tmp_path):
+    """The reader's load level (data.run_conditions) on a synthetic run with friction growing along the stroke
+    (synth.py's ``position_friction``, -6000 N sgn(v) y/stroke, generated at 6 kN extension / 2 kN retraction
+    load): read alone, the friction's mean over the ramps is counted in the load (measured 7298 / 3181 N); given
+    the term, the estimate is the generator's load again (6107 / 2004 N; the same run without the friction reads
+    6110 / 1992 N: the estimate's own bias). Without terms it is the reader's estimate bit for bit (named effects and real
+    runs unchanged)."""
+    from sims.models.eha import synth
+    f = tmp_path / "run.csv"
+    synth.make_run(f, "position_friction", 6000.0, 2000.0, seed=1)
+    run = read_run(f)
+    viscous = synth.TRUTH_BASELINE["viscous_friction_n_s_m"]
+    hidden = synth.EFFECTS["position_friction"]
+    truth = {"load_extend_force_n": 6000.0, "load_retract_force_n": 2000.0}
+    plain = run_conditions(run, viscous)
+    joint = run_conditions(run, viscous, rod_force_terms=hidden)
+    assert run_conditions(run, viscous, rod_force_terms={}) == plain
+    for name, load in truth.items():
+        assert joint[name] == pytest.approx(load, rel=0.025), name
+        assert plain[name] > load * 1.15, name      # the friction lumped into the load
+
+
 def test_discovery_finds_friction_rising_along_the_stroke(tmp_path):
     """Outside the vocabulary: friction growing along the stroke (0 at the retracted end, 3 kN at mid-stroke;
-    synth.py's ``position_friction``), calibrated at 6 kN and held out at 9.5 kN. No named effect cuts the
-    held-out cost by the 10 % margin, so the verdict is ``unexplained``, and discovery (on by default after it)
-    writes the term in the rod force balance, on sgn(v) y/stroke, against the motion.
+    synth.py's ``position_friction``, -6000 N sgn(v) y/stroke), calibrated at 6 kN and held out at 9.5 kN. No
+    named effect cuts the held-out cost by the 10 % margin, so the verdict is ``unexplained``, and discovery
+    (on by default after it) writes the term in the rod force balance, on sgn(v) y/stroke, against the motion.
 
-    What the data can tell: the reader estimates each run's load from its ramp pressures (data.run_conditions),
-    so the friction's mean over the extension ramp is lumped into the load and only its growth along the
-    stroke is left to find: the coefficient is about half the hidden one (measured -2.9 kN against -6 kN),
-    and the held-out cost falls by 14.5 % (19 % of the cost above the noise), not the >= 50 % of the issue.
-    The generator writes the hidden effect through the same extension row, so this checks the choice of
-    equation, feature and sign among the library's six terms, not a shape outside the library."""
+    Each run's load level is estimated from its own ramp pressures jointly with the term (data.run_conditions
+    takes the term's force out of the ramp force), so the fit recovers the whole hidden coefficient: measured
+    (-5971 +- 39) N, the held-out J 6.76 -> 2.86 (57.6 %, 77 % of the cost above the noise of 1.67; position
+    RMSE 19 %, p1 64 %, p2 24 % lower), no second term kept. Before the joint estimate it found -2916 N and
+    19 % of the excess. The generator writes the hidden effect through the same extension row, so this checks
+    the choice of equation, feature, sign and size among the library's terms, not a shape outside the library."""
     from sims.models.eha import synth
     fit_file, held_file = tmp_path / "fit.csv", tmp_path / "held.csv"
     synth.make_run(fit_file, "position_friction", 6000.0, 2000.0, seed=1)
@@ -234,11 +256,15 @@ def test_discovery_finds_friction_rising_along_the_stroke(tmp_path):
     assert r["cause"] == "unexplained"
     found = r["discovery"]["terms"]
     assert [site["site"] for site in found] == ["rod force balance"]
+    assert len(found[0]["terms"]) == 1
     first = found[0]["terms"][0]
     assert first["parameter"] == "ext_rod_force_sign_position_n"
-    # against the motion, and between a quarter of the hidden -6 kN and all of it (the load estimate takes the rest)
-    assert -6000.0 * 1.1 <= first["coefficient"] <= -1500.0
-    assert r["discovery"]["heldout"]["gain_pct"] >= 10.0            # the adoption margin; measured 14.5 %
+    hidden = synth.EFFECTS["position_friction"]["ext_rod_force_sign_position_n"]
+    assert first["coefficient"] == pytest.approx(hidden, rel=0.05)      # measured -5971 N
+    held = r["discovery"]["heldout"]
+    assert held["gain_pct"] >= 50.0                                    # measured 57.6 %
+    assert held["excess_removed"] >= 0.5                               # of the cost above the noise; measured 0.77
+    assert held["gain_pct_by_channel"]["position_rmse_m"] >= 10.0      # measured 19.0 %
     assert r["discovery"]["extension"]["parameters"] == {"ext_rod_force_sign_position_n": first["coefficient"]}
 
 
