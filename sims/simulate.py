@@ -8,7 +8,7 @@ import pandas as pd
 
 from .models import get_model
 from .core.solver import DEFAULT_ATOL, DEFAULT_RTOL, Solver
-from .core.tracking import DEFAULT_BLOCK, DEFAULT_RECORD_DT_S
+from .core.tracking import DEFAULT_RECORD_DT_S
 from .parameters import InputError
 
 
@@ -36,7 +36,7 @@ def metric_settings(profile, overrides: dict | None = None, where: str = "metric
 
 
 def run_kernel(model_name: str, params: np.ndarray, profile, solver, settings: np.ndarray,
-               record: tuple = (), record_dt_s: float | None = None, block: int = DEFAULT_BLOCK):
+               record: tuple = (), record_dt_s: float | None = None, block: int | None = None):
     """Low-level call of a model's kernel (sims.core.tracking.run_kernel for the tracking models).
 
     Returns (metrics (N_METRICS, n), status (n,), record_cols, traces, step statistics)."""
@@ -73,7 +73,7 @@ def simulate(model: str, profile="consecutive_ramps", n_variants: int = 1,
              rtol: float | None = None, atol: float | None = None, dt_s: float | None = None,
              profile_settings: dict | None = None, record: tuple = (0,),
              sample_rate_hz: float | None = None, metric_overrides: dict | None = None,
-             block: int = DEFAULT_BLOCK) -> SimulationResult:
+             block: int | None = None) -> SimulationResult:
     """Simulate ``n_variants`` variants (defaults + ``overrides``, or a full ``params`` matrix).
 
     ``overrides`` maps parameter names to a scalar or a per-variant array. The integrator keeps each

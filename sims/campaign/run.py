@@ -39,7 +39,6 @@ import pyarrow.parquet as pq
 
 from .. import __version__
 from ..parameters import InputError
-from ..core.tracking import DEFAULT_BLOCK
 from ..models import embedded_parameter_rows, get_model
 from ..results import manifest_from_text
 from ..io import atomic_write_bytes
@@ -95,7 +94,7 @@ def evaluate_variants(c: Campaign, params: np.ndarray, cols: pd.DataFrame) -> pd
         profile = test_spec.profiles.build_profile(test.profile, test.profile_settings, test.duration_s)
         settings = test_spec.metric_settings(profile, test.metric_settings, "metrics")
         metrics, status, _cols, _tr, step_stats = test_spec.run_kernel(test_spec, test_params, profile, test.solver, settings,
-                                                                       (), None, DEFAULT_BLOCK)
+                                                                       (), None, None)
         for j, name in enumerate(test_spec.metric_names):
             values[test.column(name)] = metrics[j]
             cols[test.column(name)] = metrics[j]

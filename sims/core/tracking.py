@@ -21,9 +21,18 @@ from . import metrics as M
 from .solver import Solver
 
 DEFAULT_RECORD_DT_S = 5e-4  # s: traces at the seed rig's 2 kHz unless asked otherwise
-# variants per parallel task of the block loop (sims.core.block_loop: each task keeps LANE_CHUNKS x 16 lanes busy,
-# a lane taking the task's next variant when its own finishes); measured in benchmarks/step_sharing.py
+# Most variants per parallel task of the block loop (sims.core.block_loop: each task keeps LANE_CHUNKS x 16 lanes
+# busy, a lane taking the task's next variant when its own finishes; benchmarks/step_sharing.py)
 DEFAULT_BLOCK = 256
+MIN_BLOCK = 32        # the block loop's lanes: a smaller block leaves lanes idle from the start
+BLOCKS_PER_THREAD = 8  # a run's end waits for the last blocks: small blocks there keep the threads busy
+
+
+def block_size(n_columns: int, cap: int = DEFAULT_BLOCK) -> int:
+    """Columns per block for a run of n_columns: at most ``cap`` (a lane refills within its block), at least
+    MIN_BLOCK, and about BLOCKS_PER_THREAD blocks per thread, so the threads finish together. Results do not
+    depend on it (a lane never reads another lane), only the wall time does."""
+    return int(max(MIN_BLOCK, min(cap, math.ceil(n_columns / (BLOCKS_PER_THREAD * numba.get_num_threads())))))
 
 # Metrics that only exist for some profiles (NaN otherwise): a criterion on them needs that profile.
 PROFILE_METRICS = {"rise_time_s": "step", "settling_time_s": "step", "overshoot_pct": "step", "trip_closure_time_s": "trip", "trip_flow_closure_time_s": "trip"}
@@ -67,8 +76,8 @@ def as_solver(solver) -> Solver:
 
 
 def run_kernel(spec, params: np.ndarray, profile: Profile, solver, settings: np.ndarray,
-               record: tuple = (), record_dt_s: float | None = None, block: int = DEFAULT_BLOCK):
-    """Call a tracking model's kernel.
+               record: tuple = (), record_dt_s: float | None = None, block: int | None = None):
+    """Call a tracking model's kernel (``block``: variants per block, default ``block_size(n)``).
 
     ``solver``: a sims.core.solver.Solver (or a float: a fixed step). Traces of the ``record``
     variants are sampled every ``record_dt_s`` (default: the fixed step, else 0.5 ms, the seed rig's
@@ -82,6 +91,7 @@ def run_kernel(spec, params: np.ndarray, profile: Profile, solver, settings: np.
         record_dt_s = solver.fixed_dt_s or DEFAULT_RECORD_DT_S
     n_samples = int(math.floor(profile.duration_s / record_dt_s + 1e-9)) + 1
     params = np.ascontiguousarray(params, dtype=np.float64)
+    block = block or block_size(n)
     record_cols = np.array(sorted(set(int(r) for r in record)), dtype=np.int64)
     traces = np.full((record_cols.size, len(spec.output_names), n_samples if record_cols.size else 1), np.nan)
     metrics_out = np.empty((len(spec.metrics), n))

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ...core import metrics as M
-from ...core.tracking import DEFAULT_RECORD_DT_S, as_solver
+from ...core.tracking import DEFAULT_BLOCK, DEFAULT_RECORD_DT_S, as_solver, block_size
 from . import hooks
 from .rhs import (
     ACT0, AP_STROKE, L_ACTUATOR, L_LOAD, L_OMEGA0, L_THETA0, L_THROTTLE, N_ACT, N_ACT_STATES, N_DERIVED, N_LANE_OUTPUTS,
@@ -101,10 +101,10 @@ def kernel_events(profile, settings: np.ndarray) -> np.ndarray:
 
 
 def run_kernel(spec, params: np.ndarray, profile, solver, settings: np.ndarray, record: tuple = (),
-               record_dt_s: float | None = None, block: int = 512):
+               record_dt_s: float | None = None, block: int | None = None):
     """Returns (metrics (N_METRICS, n), status (n,), record_cols, traces (n_rec, N_OUTPUTS, n_samples), stats).
 
-    ``solver``: error control (rtol, atol) or a fixed step; ``block``: lanes per block (8 per variant).
+    ``solver``: error control (rtol, atol) or a fixed step; ``block``: lanes per block (8 per variant; default ``block_size`` of the lanes, at most 512).
     """
     solver = as_solver(solver)
     n = params.shape[1]
@@ -112,6 +112,7 @@ def run_kernel(spec, params: np.ndarray, profile, solver, settings: np.ndarray, 
         record_dt_s = solver.fixed_dt_s or DEFAULT_RECORD_DT_S
     n_samples = int(math.floor(profile.duration_s / record_dt_s + 1e-9)) + 1
     lanes = np.ascontiguousarray(lane_parameters(params, profile), dtype=np.float64)
+    block = block or block_size(lanes.shape[1], cap=2 * DEFAULT_BLOCK)
     record_cols = np.array(sorted(set(int(r) for r in record)), dtype=np.int64)
     record_lanes = (N_ACT * record_cols[:, None] + np.arange(N_ACT)[None, :]).ravel().astype(np.int64)
     lane_traces = np.full((record_lanes.size, N_LANE_OUTPUTS, n_samples if record_lanes.size else 1), np.nan)
