@@ -221,11 +221,12 @@ def _random_variants(n, seed=13):
 
 def test_bitwise_identical_across_block_size_order_and_threads():
     """A lane's arithmetic never reads another lane: the metrics are bitwise the same whatever the block
-    size (lanes per block, 8 per variant), the variant order and the thread count."""
+    size (lanes per block, 8 per variant), the variant order and the thread count. Blocks of 64 and 512 lanes
+    run on 32 lanes, so a lane whose actuator finishes takes the block's next one (lane refill)."""
     n = 9
     params = _random_variants(n)
     ref, _ = _metrics_for(params, block=32)
-    for block in (16, 24, 64):
+    for block in (16, 24, 64, 512):
         m, _ = _metrics_for(params, block=block)
         assert np.array_equal(m, ref, equal_nan=True), block
     order = np.random.default_rng(1).permutation(n)

@@ -168,6 +168,18 @@ def test_bitwise_identical_across_block_size_order_and_threads(rng):
     assert np.array_equal(m1, ref, equal_nan=True)
 
 
+def test_block_size_from_the_run():
+    """At most 256 variants a block, at least the loop's 32 lanes, else about 8 blocks per thread (by hand, 2 threads:
+    ceil(1000 / 16) = 63, ceil(5000 / 16) = 313)."""
+    from sims.core.tracking import block_size
+    set_num_threads(2)
+    assert [block_size(n) for n in (100, 1000, 5000, 10000)] == [32, 63, 256, 256]
+    assert block_size(5000, cap=512) == 313
+    set_num_threads(1)
+    assert block_size(1000) == 125
+    set_num_threads(2)
+
+
 def test_nan_variant_is_flagged_and_neighbours_unchanged(rng):
     """40 variants on one block's 32 lanes: the NaN variant's lane fails at once and takes variant 32."""
     n = 40
