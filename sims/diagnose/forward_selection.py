@@ -37,7 +37,8 @@ FIT_EVERY = 50            # residual sample every 50 steps (10 ms at 0.2 ms)
 SCORE_EVERY = 5           # held-out scores at every 5th step (1 ms at 0.2 ms)
 ADOPT_MARGIN = 0.10       # an effect is adopted if it cuts the held-out cost J by >= 10 %
 NONE_RATIO = 2.5          # verdict "none" when the baseline's held-out J is within 2.5 x the noise alone (see select())
-SCAN_FULL_FITS = 8        # candidates fully fitted per round (the best by the scan)
+SCAN_FULL_FITS = 8        # named candidates fully fitted per round (the best by the scan)
+DISCOVERY_FULL_FITS = 16  # discovery terms fully fitted per round: every term of a library up to this size
 
 
 def whole_runs(names, warmup_s: float) -> list[Part]:
@@ -307,11 +308,12 @@ def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_
 
 
 def grow(problem: Problem, fit_parts, held_parts, pool: list[str], adopted: list[str], current: dict, current_score: dict,
-         max_new: int, log=print) -> tuple:
+         max_new: int, log=print, full_fits: int = SCAN_FULL_FITS) -> tuple:
     """Greedy forward selection from ``pool`` on top of ``adopted``: each round every remaining member is scanned
-    (batched), the best SCAN_FULL_FITS are fitted with the baseline and all adopted ones, all are scored on the
-    held-out parts by the mean scaled cost J, and the best is adopted if it lowers J by >= ADOPT_MARGIN; at most
-    ``max_new`` adopted. Returns (adopted, its fit, its held-out score, the rounds' rankings)."""
+    (batched), the best ``full_fits`` (SCAN_FULL_FITS for the named effects) are fitted with the baseline and all
+    adopted ones, all are scored on the held-out parts by the mean scaled cost J, and the best is adopted if it
+    lowers J by >= ADOPT_MARGIN; at most ``max_new`` adopted. Only a fitted member can be adopted.
+    Returns (adopted, its fit, its held-out score, the rounds' rankings)."""
     adopted = list(adopted)
     n_start = len(adopted)
     rounds = []
@@ -321,7 +323,7 @@ def grow(problem: Problem, fit_parts, held_parts, pool: list[str], adopted: list
             break
         scan = _scan_start(problem, fit_parts, current["values"], remaining)
         order = sorted(remaining, key=lambda e: scan[e][1])
-        tried = {e: fit(problem, fit_parts, adopted + [e], start=scan[e][0]) for e in order[:SCAN_FULL_FITS]}
+        tried = {e: fit(problem, fit_parts, adopted + [e], start=scan[e][0]) for e in order[:full_fits]}
         names = order
         sets = [tried[e]["values"] if e in tried else scan[e][0] for e in names]
         scores = heldout(problem, held_parts, sets)
@@ -374,7 +376,9 @@ def discover_terms(problem: Problem, fit_parts, held_parts, d: dict, black_box: 
 
     Forward selection (``grow``) over the library's terms, with the adoption rule of the named effects: a term
     is kept only if it cuts the held-out cost J of the model it is added to by >= ADOPT_MARGIN; at most
-    MAX_TERMS. The coefficients are fitted together with the baseline knobs and the adopted named effects (the
+    MAX_TERMS. Every remaining term is fitted each round (up to DISCOVERY_FULL_FITS of them, the best by the
+    scan): with the named effects' SCAN_FULL_FITS = 8 a 9-term library left its last-scanned term unfitted, and
+    only a fitted term can be adopted. The coefficients are fitted together with the baseline knobs and the adopted named effects (the
     correction enters the dynamics, so each fit simulates); their sds are the least-squares ones from the
     Jacobian scaled by the residual variance, lower bounds because the residuals are not white.
     """
@@ -385,7 +389,7 @@ def discover_terms(problem: Problem, fit_parts, held_parts, d: dict, black_box: 
     named_score = d["extended"]["heldout"]
     log(f"  discovery on top of [{', '.join(named_effects) or 'baseline'}]: {len(pool)} terms at {len(sites)} sites")
     adopted, fit_, score, rounds = grow(problem, fit_parts, held_parts, pool, named_effects, named_fit, named_score,
-                                        MAX_TERMS, log)
+                                        MAX_TERMS, log, full_fits=DISCOVERY_FULL_FITS)
     kept = adopted[len(named_effects):]
     by_site = {}
     for key in kept:
