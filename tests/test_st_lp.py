@@ -169,14 +169,14 @@ def test_bitwise_identical_across_block_size_order_and_threads(rng):
 
 
 def test_block_size_from_the_run():
-    """At most 256 variants a block, at least the loop's 32 lanes, else about 8 blocks per thread (by hand, 2 threads:
-    ceil(1000 / 16) = 63, ceil(5000 / 16) = 313)."""
+    """At most 256 variants a block, at least the loop's 32 lanes, else 2 blocks per thread (by hand, 2 threads:
+    ceil(200 / 4) = 50, ceil(1000 / 4) = 250, ceil(1500 / 4) = 375; 1 thread: ceil(300 / 2) = 150)."""
     from sims.core.tracking import block_size
     set_num_threads(2)
-    assert [block_size(n) for n in (100, 1000, 5000, 10000)] == [32, 63, 256, 256]
-    assert block_size(5000, cap=512) == 313
+    assert [block_size(n) for n in (100, 200, 1000, 10000)] == [32, 50, 250, 256]
+    assert block_size(1500, cap=512) == 375
     set_num_threads(1)
-    assert block_size(1000) == 125
+    assert block_size(300) == 150
     set_num_threads(2)
 
 

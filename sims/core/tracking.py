@@ -25,12 +25,15 @@ DEFAULT_RECORD_DT_S = 5e-4  # s: traces at the seed rig's 2 kHz unless asked oth
 # busy, a lane taking the task's next variant when its own finishes; benchmarks/step_sharing.py)
 DEFAULT_BLOCK = 256
 MIN_BLOCK = 32        # the block loop's lanes: a smaller block leaves lanes idle from the start
-BLOCKS_PER_THREAD = 8  # a run's end waits for the last blocks: small blocks there keep the threads busy
+# Blocks per thread at least: a run's end waits for the last block (up to one block's time on one thread), and
+# every block ends with a tail of idle lanes (its slowest variant); 2 balances the two (benchmarks/step_sharing.py:
+# 1,024 faulted variants in 4 blocks of 256 on 2 threads; camless_speed: 64 variants in 2 blocks of 256 lanes)
+BLOCKS_PER_THREAD = 2
 
 
 def block_size(n_columns: int, cap: int = DEFAULT_BLOCK) -> int:
     """Columns per block for a run of n_columns: at most ``cap`` (a lane refills within its block), at least
-    MIN_BLOCK, and about BLOCKS_PER_THREAD blocks per thread, so the threads finish together. Results do not
+    MIN_BLOCK, and at least BLOCKS_PER_THREAD blocks per thread where the run is large enough. Results do not
     depend on it (a lane never reads another lane), only the wall time does."""
     return int(max(MIN_BLOCK, min(cap, math.ceil(n_columns / (BLOCKS_PER_THREAD * numba.get_num_threads())))))
 
