@@ -74,8 +74,8 @@ def position_errors(model: str, profile_name: str, params: np.ndarray, outputs: 
 # one). The ramps population is not met either (0.667 at the default, 0.933 at 5e-8: docs/core.md); the trip
 # population is met at the default and tested. The metrics are closer: see
 # test_stick_slip_metrics_at_the_default_tolerance and test_stick_slip_branch_converges below.
-STICK_SLIP_NOT_MET = pytest.mark.xfail(run=False, reason="issue 16 stick-slip: 52/60 within 0.1 % at the default "
-                                       "tolerance on the step (worst 5.5 %); rtol 5e-8 needed (see comment)")
+STICK_SLIP_NOT_MET = pytest.mark.xfail(run=False, reason="issue 16 stick-slip: at st_lp's default 1e-6, 57/60 within "
+                                       "0.1 % on the step (worst 5.5 %), 40/60 on the ramps; see the comment above")
 POPULATIONS = [pytest.param("st_lp", "step", 60, marks=STICK_SLIP_NOT_MET),
                pytest.param("st_lp", "consecutive_ramps", 60, marks=STICK_SLIP_NOT_MET),
                ("st_lp", "trip", 60),  # met: the closure is a fast monotonic stroke (measured 2026-12-20: 411 s)
