@@ -109,9 +109,9 @@ def run_kernel(spec, params: np.ndarray, profile: Profile, solver, settings: np.
                                f(profile.supply_factor), f(profile.dump_times), f(profile.dump_open), events, holds,
                                np.ascontiguousarray(settings, dtype=np.float64), solver.vector(), float(profile.duration_s),
                                block, record_cols, float(record_dt_s), traces, metrics_out, status, stats)
-    step_stats = {"steps_accepted": stats[0, :n].astype(np.int64), "steps_rejected": stats[1, :n].astype(np.int64),
-                  "error_estimate_max": stats[2, :n], "idle_attempts": stats[3, :n].astype(np.int64)}
-    return metrics_out[:, :n], status[:n], record_cols, traces, step_stats
+    step_stats = {"steps_accepted": stats[0].astype(np.int64), "steps_rejected": stats[1].astype(np.int64),
+                  "error_estimate_max": stats[2], "idle_attempts": stats[3].astype(np.int64)}
+    return metrics_out, status, record_cols, traces, step_stats
 
 
 def make_rhs(spec, params_column: np.ndarray, profile: Profile, compiled: bool = True):
