@@ -168,6 +168,57 @@ def test_bitwise_identical_across_block_size_order_and_threads(rng):
     assert np.array_equal(m1, ref, equal_nan=True)
 
 
+def _scheduled_idle(attempts, n_lanes=32, w=16, compact=True):
+    """Idle lane-attempts of one block predicted from each variant's attempt count, by the block loop's rules
+    written out again: chunks of w lanes; a chunk with an in-flight lane attempts all w; a finished lane takes
+    the block's next variant (in lane order); with none left, the in-flight lanes of the higher chunks move
+    into the lower chunks' free lanes when that empties a chunk (``compact``)."""
+    n = len(attempts)
+    n_lanes = min(n_lanes, -(-n // w) * w)
+    left = [attempts[j] if j < n else 0 for j in range(n_lanes)]
+    busy = [j < n for j in range(n_lanes)]
+    next_var, idle = min(n, n_lanes), 0
+    while any(busy):
+        for c in range(n_lanes // w):
+            lanes = range(c * w, (c + 1) * w)
+            if any(busy[l] for l in lanes):
+                idle += sum(not busy[l] for l in lanes)
+                for l in lanes:
+                    left[l] -= busy[l]
+        for l in range(n_lanes):
+            if busy[l] and left[l] == 0:
+                busy[l] = next_var < n
+                if busy[l]:
+                    left[l] = attempts[next_var]
+                    next_var += 1
+        active = sum(busy)
+        keep = -(-active // w)
+        used = len({l // w for l in range(n_lanes) if busy[l]})
+        if compact and next_var >= n and keep < used:
+            for src in range(keep * w, n_lanes):
+                if busy[src]:
+                    dst = busy.index(False)
+                    busy[dst], left[dst], busy[src] = True, left[src], False
+    return idle
+
+
+def test_tail_compaction_moves_lanes_into_one_chunk(rng):
+    """At a block's tail the in-flight lanes of chunk 2 move into chunk 1's free lanes, so the total of idle
+    lane-attempts is the one the loop's rules predict from the variants' own attempt counts with the move
+    (and fewer than without it), while the metrics stay bitwise those of 16-variant blocks (no second chunk)."""
+    n = 48
+    params = T.build(n, random_variants(rng, n))
+    prof = build_profile("consecutive_ramps", duration_s=6.0)
+    settings = metric_settings(prof, model="st_lp")
+    m, _s, _c, _t, stats = run_kernel("st_lp", params, prof, Solver(), settings, (), None, 48)
+    attempts = list((stats["steps_accepted"] + stats["steps_rejected"]).astype(int))
+    predicted = _scheduled_idle(attempts)
+    assert predicted < _scheduled_idle(attempts, compact=False)
+    assert int(stats["idle_attempts"].sum()) == predicted
+    single_chunk, _s, _c, _t, _st = run_kernel("st_lp", params, prof, Solver(), settings, (), None, 16)
+    assert np.array_equal(m, single_chunk, equal_nan=True)
+
+
 def test_block_size_from_the_run():
     """At most 256 variants a block, at least the loop's 32 lanes, else 2 blocks per thread (by hand, 2 threads:
     ceil(200 / 4) = 50, ceil(1000 / 4) = 250, ceil(1500 / 4) = 375; 1 thread: ceil(300 / 2) = 150)."""

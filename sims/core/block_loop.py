@@ -63,7 +63,10 @@ size, the variant order and the thread count because a lane's arithmetic never r
    block's next variant, so a block of many variants keeps its LANE_CHUNKS x W lanes busy and lanes idle
    only at its end (a faulted variant can take 100x the steps of a healthy one; without refill 70-80 % of
    the lane-attempts of a faulted population were idle: benchmarks/step_sharing.py). Under a shared step
-   (Solver.shared_step, a comparison only) every variant of the block is in flight at once, no refill.
+   (Solver.shared_step, a comparison only) every variant of the block is in flight at once, no refill;
+5. tail compaction: once the block has no variant left to start, the in-flight lanes of the higher chunks
+   move into idle lanes of the lower ones whenever that leaves fewer chunks to attempt (two chunks holding
+   one hunting variant each become one), copying every row of the lane.
 
 Dense output between the step's ends is linear (the chord): it deviates from a smooth y by at most
 h^2 |y''| / 8. Steps are at most ``Solver.h_max_s`` (20 ms) and end on every profile breakpoint, so
@@ -259,6 +262,7 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
     not accept the inlined model code)."""
     n_var = min(block, params.shape[1] - lo)
     shared = solver[S.V_SHARED_STEP] > 0.0
+    compact = not shared and solver[S.V_KEEP_TAIL] == 0.0  # tail compaction (off: a comparison only)
     n_chunks = (n_var + W - 1) // W
     if not shared:  # a shared step needs every variant of the block in flight at once (same time)
         n_chunks = min(n_chunks, LANE_CHUNKS)
@@ -381,11 +385,52 @@ def integrate_block(lo, params, cmd_t, cmd_v, sup_t, sup_v, dmp_t, dmp_v, events
                 chunk_active[lane // W] += 1
                 next_var += 1
                 n_active += 1
+        if next_var >= n_var and compact and n_chunks > 1 and n_active > 0:
+            _compact(blk, lo, lane_var, last_var, idle, chunk_active, stats_out)
         if shared and n_active > 0:
             _block_step(blk, n_lanes)
 
     for lane in range(n_lanes):  # idle lane-attempts: a lane waiting, its last variant finished, for the block's end
         stats_out[N_STATS, lo + last_var[lane]] += idle[lane]
+
+
+@jit
+def _compact(blk, lo, lane_var, last_var, idle, chunk_active, stats_out):
+    """Move in-flight lanes of the higher chunks into idle lanes of the lower ones when that empties a chunk.
+
+    Only at a block's tail (no variant left to start). A lane's arithmetic never reads another lane and every
+    row of the lane is copied, so a variant's results are bitwise those without the move (tests/test_st_lp.py);
+    what changes is the count of idle lane-attempts, and a chunk emptied here is no longer attempted.
+    """
+    n_chunks = chunk_active.shape[0]
+    total = 0
+    busy = 0
+    for c in range(n_chunks):
+        total += chunk_active[c]
+        if chunk_active[c] > 0:
+            busy += 1
+    keep = (total + W - 1) // W  # the chunks the in-flight lanes fit in
+    if keep >= busy:
+        return
+    dst = 0
+    for src in range(keep * W, n_chunks * W):
+        if lane_var[src] < 0:
+            continue
+        while lane_var[dst] >= 0:
+            dst += 1
+        o_src = _off(src)
+        o_dst = _off(dst)
+        for row in range(N_ROWS):
+            blk[row * W + o_dst] = blk[row * W + o_src]
+        blk[ROW_DONE * W + o_src] = 1.0
+        # the idle attempts the destination lane waited so far belong to its last (finished) variant
+        stats_out[N_STATS, lo + last_var[dst]] += idle[dst]
+        idle[dst] = 0.0
+        lane_var[dst] = lane_var[src]
+        last_var[dst] = lane_var[src]
+        lane_var[src] = -1
+        chunk_active[src // W] -= 1
+        chunk_active[dst // W] += 1
 
 
 @jit

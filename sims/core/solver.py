@@ -21,7 +21,7 @@ H_MIN_S = 1e-10       # below this a lane is numerics_failed (a stiff blow-up, n
 MAX_ATTEMPTS = 5_000_000  # per variant and test; beyond it the lane is numerics_failed
 
 # Order of the vector handed to the kernels.
-V_RTOL, V_ATOL, V_H_INIT, V_H_MIN, V_H_MAX, V_MAX_ATTEMPTS, V_FIXED_DT, V_SHARED_STEP = range(8)
+V_RTOL, V_ATOL, V_H_INIT, V_H_MIN, V_H_MAX, V_MAX_ATTEMPTS, V_FIXED_DT, V_SHARED_STEP, V_KEEP_TAIL = range(9)
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,7 @@ class Solver:
     fixed_dt_s: float | None = None   # a fixed step instead of error control (steps still end on events)
     h_max_s: float = 0.02             # s; keeps the step below the shortest hold/ramp feature of the profiles
     shared_step: bool = False         # True: the lanes of a block share one step (measured slower: README)
+    keep_tail_chunks: bool = False    # True: no tail compaction (a comparison only: benchmarks/step_sharing.py)
 
     def __post_init__(self):
         for name in ("rtol", "atol", "h_max_s"):
@@ -52,7 +53,7 @@ class Solver:
         return f"fixed step {self.fixed_dt_s:g} s"
 
     def vector(self) -> np.ndarray:
-        v = np.zeros(8)
+        v = np.zeros(V_KEEP_TAIL + 1)
         v[V_RTOL] = self.rtol
         v[V_ATOL] = self.atol
         v[V_H_INIT] = self.fixed_dt_s or H_INIT_S
@@ -61,6 +62,7 @@ class Solver:
         v[V_MAX_ATTEMPTS] = MAX_ATTEMPTS
         v[V_FIXED_DT] = self.fixed_dt_s or 0.0
         v[V_SHARED_STEP] = 1.0 if self.shared_step else 0.0
+        v[V_KEEP_TAIL] = 1.0 if self.keep_tail_chunks else 0.0
         return v
 
     def as_dict(self) -> dict:
