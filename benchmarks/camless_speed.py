@@ -10,7 +10,9 @@ Radau reference (rtol 1e-8, on the same rhs: ``sims simulate camless --solver re
 The fixed-step kernel is the one of commit BASELINE_COMMIT (the last with it: ``sims/models/camless/kernel.py``
 of its tree, ROS2 at a fixed step); it is extracted with ``git archive`` into a cache folder and run in a
 child process with that tree first on the path (the same Python, the same machine, the same moment).
-It is timed at its default step (10 us) and at halvings of it until it meets 0.1 % of stroke.
+It is timed at its default step (10 us) and at halvings of it until it meets 0.1 % of stroke. The block loop
+is timed at its default tolerance and at the loosest of TOLERANCE_LADDER that meets 0.1 % of stroke on the
+same accuracy variants: the ratio at equal accuracy is between the two that each meet it at their loosest.
 
     python -m benchmarks.camless_speed [--variants 64] [--accuracy-variants 6] [--repeat 3] [--json]     # bench(log) -> dict
 """
@@ -37,6 +39,7 @@ PROFILE = "full_throttle"
 SAMPLE_HZ = 1e4
 FIXED_STEPS_S = (1e-5, 5e-6, 2.5e-6, 1.25e-6)  # the old default first, then halvings
 TARGET = 0.001  # fraction of stroke
+TOLERANCE_LADDER = (1e-3, 5e-4, 3e-4, 2e-4, 1e-4, 5e-5, 3e-5)  # rtol = atol of the block loop, loosest first
 VALVES = tuple(f"{kind}{c}" for c in range(1, 5) for kind in ("intake", "exhaust"))
 
 
@@ -95,6 +98,11 @@ def run_baseline(variants: int, accuracy_variants: int, repeat: int) -> list[dic
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+def recorded_lifts(result) -> dict:
+    """{variant: {valve: lift samples}} of a run's recorded traces (the form run_baseline's child returns)."""
+    return {str(i): {v: result.traces[i][v + "_lift_m"].tolist() for v in VALVES} for i in result.traces}
+
+
 def lift_error(lifts: dict, references: dict, stroke: np.ndarray) -> float:
     """Largest |lift - reference| of any valve and variant, as a fraction of that variant's stroke."""
     worst = 0.0
@@ -130,8 +138,7 @@ def bench(log=print, variants: int = 64, accuracy_variants: int = 6, repeat: int
         new_s = min(new_s, time.perf_counter() - t0)
     rec = simulate("camless", prof, n_variants=variants, overrides=ov, record=tuple(range(accuracy_variants)),
                    sample_rate_hz=SAMPLE_HZ)
-    new_lifts = {str(i): {v: rec.traces[i][v + "_lift_m"].tolist() for v in VALVES} for i in rec.traces}
-    new_err = lift_error(new_lifts, references, stroke)
+    new_err = lift_error(recorded_lifts(rec), references, stroke)
     new_ms = new_s / variants * 1e3
     report = {"model": "camless", "profile": PROFILE, "variants": variants, "accuracy_variants": accuracy_variants,
               "baseline_commit": BASELINE_COMMIT, "repeat": repeat,
@@ -144,6 +151,26 @@ def bench(log=print, variants: int = 64, accuracy_variants: int = 6, repeat: int
         f"against Radau rtol 1e-8 (all 8 valves, 10 kHz):")
     log(f"  block loop, {new.solver.describe()}: {new_ms:8.2f} ms/variant, max lift error {100 * new_err:.4f} % of stroke "
         f"(median {np.median(new.metrics.solver_steps_accepted):.0f} accepted steps over the 8 lanes)")
+
+    # --- the block loop at the loosest tolerance of the ladder that meets the target ---------------------------
+    loose = None
+    for tol in TOLERANCE_LADDER:
+        probe = simulate("camless", prof, n_variants=accuracy_variants, overrides={k: v[:accuracy_variants] for k, v in ov.items()},
+                         record=tuple(range(accuracy_variants)), sample_rate_hz=SAMPLE_HZ, rtol=tol, atol=tol)
+        err = lift_error(recorded_lifts(probe), references, stroke)
+        if (probe.status == 0).all() and err <= TARGET:
+            loose_s = np.inf
+            for _ in range(repeat):
+                t0 = time.perf_counter()
+                timed = simulate("camless", prof, n_variants=variants, overrides=ov, record=(), rtol=tol, atol=tol)
+                loose_s = min(loose_s, time.perf_counter() - t0)
+            loose = {"rtol": tol, "ms_per_variant": loose_s / variants * 1e3, "max_lift_error_pct_stroke": 100 * err,
+                     "failed": int((timed.status != 0).sum())}
+            break
+    report["block_loop_loosest"] = loose
+    if loose:
+        log(f"  block loop at the loosest tolerance within 0.1 % (rtol = atol {loose['rtol']:g}): {loose['ms_per_variant']:8.2f} "
+            f"ms/variant, max lift error {loose['max_lift_error_pct_stroke']:.4f} % of stroke")
 
     # --- the fixed-step kernel of the baseline commit, same run -----------------------------------------------
     for row in run_baseline(variants, accuracy_variants, repeat):
@@ -158,10 +185,13 @@ def bench(log=print, variants: int = 64, accuracy_variants: int = 6, repeat: int
             f"block loop {ms / new_ms:.2f}x faster per variant")
     meeting = [e for e in report["fixed_step"] if e["meets_target"]]
     report["speedup_at_equal_accuracy"] = meeting[0]["block_loop_speedup"] if meeting else None
+    report["speedup_at_equal_accuracy_loosest"] = (meeting[0]["ms_per_variant"] / loose["ms_per_variant"]
+                                                   if meeting and loose else None)
     report["speedup_at_old_default_step"] = report["fixed_step"][0]["block_loop_speedup"]
     if meeting:
         log(f"  at 0.1 % of stroke: the fixed step needs {meeting[0]['dt_s'] * 1e6:g} us; block loop "
-            f"{meeting[0]['block_loop_speedup']:.2f}x faster per variant")
+            f"{meeting[0]['block_loop_speedup']:.2f}x faster per variant at its default tolerance"
+            + (f", {report['speedup_at_equal_accuracy_loosest']:.2f}x at its loosest within 0.1 %" if loose else ""))
     else:
         log("  the fixed-step kernel met 0.1 % of stroke at none of the steps tried")
     return report

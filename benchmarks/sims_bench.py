@@ -30,6 +30,10 @@ from sims.simulate import simulate
 
 PROFILE = "consecutive_ramps"
 ACCURACY_TARGET = 0.001  # of stroke
+# Every solver (the core, LSODA with either rhs, numbalsoda) runs at the loosest tolerance of this one ladder
+# that meets ACCURACY_TARGET on the reference variants: equal accuracy, the same search for each.
+TOLERANCE_LADDER = (1e-2, 5e-3, 3e-3, 2e-3, 1e-3, 5e-4, 3e-4, 2e-4, 1e-4, 5e-5, 3e-5, 2e-5, 1e-5, 5e-6, 3e-6, 2e-6, 1e-6,
+                    5e-7, 2e-7, 1e-7)
 
 
 def _perturbed(table, n, seed=1):
@@ -55,7 +59,7 @@ def run_bench(variants: int = 10000, quick: bool = False, log=print) -> dict:
     table = spec.table
     prof = build_profile(PROFILE)
     stroke = table.by_name["stroke_m"].default
-    n_ref = 2 if quick else 3
+    n_ref = 2 if quick else 8  # the accuracy of each solver is judged on these variants (their max error)
     report = {"model": "st_lp", "profile": PROFILE, "variants": variants, "accuracy_target_frac_stroke": ACCURACY_TARGET}
     overrides = _perturbed(table, variants)
     params = table.build(variants, overrides)
@@ -66,7 +70,7 @@ def run_bench(variants: int = 10000, quick: bool = False, log=print) -> dict:
     # --- vectorised core at the loosest tolerance that meets the accuracy target --------------------------
     simulate("st_lp", PROFILE, n_variants=64, duration_s=0.05)  # compile / load cache outside the timing
     errors = {}
-    for tol in (1e-3, 3e-4, 1e-4, 3e-5, 1e-5):
+    for tol in TOLERANCE_LADDER:
         probe = simulate("st_lp", PROFILE, params=params[:, :n_ref], rtol=tol, atol=tol, record=tuple(range(n_ref)),
                          sample_rate_hz=100)
         errors[tol] = _kernel_accuracy(probe, tight, n_ref, stroke)
@@ -93,7 +97,7 @@ def run_bench(variants: int = 10000, quick: bool = False, log=print) -> dict:
 
     # --- LSODA at the loosest tolerance meeting the accuracy target ---------------------------------
     chosen = None
-    for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+    for rtol in TOLERANCE_LADDER:
         errs = [np.max(np.abs(solve_reference("st_lp", c, prof, t_eval, method="LSODA", rtol=rtol, atol_scale=rtol * 0.1)[0][:, 0] - tight[i]))
                 for i, c in enumerate(cols)]
         if max(errs) / stroke <= ACCURACY_TARGET:
@@ -144,7 +148,7 @@ def _bench_numbalsoda(spec, prof, params, t_eval, tight, stroke, per_variant, lo
     out = np.empty((n, t_eval.size))
     pos = list(spec.state_names).index("position_m")
     solve_many(funcptr, u0[:2], t_eval, data[:2], 1e-3, 1e-6, pos, out[:2])  # compile
-    for rtol in (1e-3, 1e-4, 1e-5, 1e-6):
+    for rtol in TOLERANCE_LADDER:
         atol = rtol * 1e-2  # m-scale states dominate the position error
         solve_many(funcptr, u0[:len(tight)], t_eval, data[:len(tight)], rtol, atol, pos, out[:len(tight)])
         err = max(np.max(np.abs(out[i] - tight[i])) for i in range(len(tight))) / stroke
