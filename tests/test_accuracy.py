@@ -94,7 +94,7 @@ def test_faulted_population_within_stated_accuracy(model, profile_name, n):
 def test_camless_faulted_population_within_stated_accuracy():
     """The population test for camless (lift instead of position): 60 variants, every fault family at random
     (faulted_population), the default tolerance: <= 0.1 % of stroke for >= 99 % of them, <= 0.5 % for every
-    one. Measured (seed 7): worst 0.063 %, at rtol = atol = 3e-5 (camless's default)."""
+    one. Measured (seed 7): worst 0.075 % at rtol = atol = 5e-5 (camless's default; 0.063 % at 3e-5)."""
     duration = get_model("camless").profiles.build_profile("full_throttle").duration_s
     lifts = tuple(name for name in get_model("camless").output_names if name.endswith("_lift_m"))
     assert len(lifts) == 8

@@ -16,9 +16,9 @@ MODEL = declare_model(
     __name__,
     description="camless engine: hydraulic valve actuators on a 1- or 4-cylinder SI engine (seed 001)",
     default_dt_s=1e-5,
-    # rtol = atol: the faulted population within 0.1 % of stroke, worst 0.063 % (tests/test_accuracy.py); 1e-4
-    # was not (0.19 % on its first 6 variants); 5e-5 was not tried
-    default_tolerance=3e-5,
+    # rtol = atol: the loosest tolerance at which the faulted population is within 0.1 % of stroke (60 of 60,
+    # worst 0.075 %; 0.063 % at 3e-5; at 1e-4 18 of 60, worst 0.22 %: tests/test_accuracy.py, docs/models/camless.md)
+    default_tolerance=5e-5,
     # The run-time estimate of sims.guards, which counts 500 steps per simulated second under error control:
     # 4.98 ms per variant of the 0.122 s full-throttle test (python -m benchmarks.camless_speed) is 1.2e4 of those a second.
     variant_steps_per_s=1.2e4,
