@@ -61,11 +61,58 @@ def cases(tmp_path_factory):
 # `unexplained`: since issue 16's stick state the fit cost is a needle around the true break-away (J 60 at
 # +-2 %, 1 at the truth), which no screen of affordable size finds. The decalibration cases were lost to
 # a false minimum the full fit started in (the Gauss-Newton step's linear prediction); see bic_scan.
-# Break-away friction that sticks is not found at any site (the rod's and, since issue 20, the spool's: the fit cost
-# is a needle around the true break-away, docs/diagnosis.md): those cases must answer `unexplained`, never a
-# wrong named cause; the 90 % bar is over the other candidates (before issue 20 it was over all, with the rod's
-# stiction the one effect not found: 26 of 28; with the spool's too it would be 25 of 28).
-NOT_FOUND = {"stiction", "stiction@spool"}
+# The rod's stiction is found by the stick-slip pass (bic_scan.stick_slip_pass: the slow cost, where the trajectory
+# cost is a needle around the true break-away; measured 2026-12-22 on seeds 512, 528, 544: break-away within 0.02,
+# 0.3 and 0.9 % of the truth, held-out gains 67-69 %). The spool's is not: its stick-slip moves where the valve
+# rests through each hold, so even 1 s block means are a needle (docs/diagnosis.md). Those cases must answer
+# `unexplained`, never a wrong named cause; the 90 % bar is over the other candidates (26 of 27 measured; over
+# all 28 it would be 26 of 28, 92.9 %).
+NOT_FOUND = {"stiction@spool"}
+
+
+class _FakeTest:
+    """Enough of a measured test for SlowEvaluator: a 2 kHz grid, one channel, its noise sd, fit and held-out masks."""
+    def __init__(self, n: int, sigma: float):
+        self.time_s = np.arange(n) * 5e-4
+        self.channels = {"position_m": np.zeros(n)}
+        self.sigma = {"position_m": sigma}
+        self.fit_mask = np.ones(n, bool)
+        self.heldout_mask = np.ones(n, bool)
+
+
+class _FakeEvaluator:
+    """Model outputs handed in directly: ``simulate`` returns them as the kernel's (n_sets, n_out, n_samples)."""
+    def __init__(self, outputs: np.ndarray, sigma: float):
+        self.tests = [_FakeTest(outputs.shape[1], sigma)]
+        self.channels = {"position_m": "position_m"}
+        self.out_index = {"position_m": 0}
+        self.outputs = outputs
+
+    def simulate(self, P, part):
+        return [(self.outputs[:, None, :], np.zeros(self.outputs.shape[0], bool))]
+
+
+def test_slow_cost_keeps_white_noise_at_unit_variance_and_reads_a_slow_error_in_noise_sds():
+    """The stick-slip pass's block means (bic_scan.SlowEvaluator), against the hand calculation: white noise of
+    sd sigma averaged over m samples has sd sigma / sqrt(m), so rows scaled by sqrt(m) have variance 1; a slow
+    model error e (here a constant 0.7 sigma, and a 0.25 Hz sine of rms 0.4 sigma, which a 0.2 s block mean
+    attenuates by sinc(pi f T) = sin(0.05 pi) / (0.05 pi)) adds m e^2 to E[row^2], so ``slow_error`` reads e in
+    noise sds; a fast error (a 1 kHz sine, the scale of a slip's phase) averages out within each block."""
+    from sims.diagnose.bic_scan import SlowEvaluator
+    rng = np.random.default_rng(3)
+    n, sigma = 2_000_000, 2e-6  # 1000 s at 2 kHz: 5000 blocks of 400 samples
+    t = np.arange(n) * 5e-4
+    noise = rng.normal(0.0, sigma, n)
+    cases = np.stack([noise, noise + 0.7 * sigma, noise + np.sqrt(2) * 0.4 * sigma * np.sin(2 * np.pi * 0.25 * t),
+                      noise + 3 * sigma * np.sin(2 * np.pi * 1000 * t)])
+    slow = SlowEvaluator(_FakeEvaluator(cases, sigma), window_s=0.2)
+    R = slow.residuals(None, "fit")
+    assert R.shape == (4, 5000)
+    assert np.mean(R[0] ** 2) == pytest.approx(1.0, abs=4 * np.sqrt(2 / 5000))  # chi^2: sd of the mean sqrt(2/N)
+    e = slow.slow_error(R)["position_m"]
+    assert e[1] == pytest.approx(0.7, abs=0.01)
+    assert e[2] == pytest.approx(0.4 * np.sin(0.05 * np.pi) / (0.05 * np.pi), abs=0.005)
+    assert e[3] < 0.05  # 1 kHz: a whole number of cycles per block, nothing left but the noise
 
 
 def test_hidden_effects_verdict_and_gain(cases):

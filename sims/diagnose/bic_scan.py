@@ -10,6 +10,10 @@ The verdict rule (all on the held-out part, residuals in noise sds):
   least ``SCORE_MARGIN``, removes at least ``EXCESS_REMOVED`` of the
   baseline's error power above the noise (J - 1), and leaves the slow model
   error on every channel below ``CLOSE_TO_WHITE`` noise sd;
+* else, for the candidates the setup declares ``stick_slip`` (a break-away above
+  the sliding friction), the same rules on the slow cost (``stick_slip_pass``:
+  block means over SLOW_WINDOW_S, where the instant of each slip, a needle in
+  the trajectory cost, no longer counts);
 * else ``unexplained``.
 """
 from __future__ import annotations
@@ -117,6 +121,128 @@ def _heldout_summary(ev, tests, P, stroke, n_params, segments) -> list[dict]:
                     "rmse": stats["position_m"]["rmse"], "structure": max(s["structure_ratio"] for s in stats.values()),
                     "white": all(s["white"] for s in stats.values()), "channels": stats})
     return out
+
+
+SLOW_WINDOW_S = 0.2  # s: the stick-slip pass compares block means over this window (longer than a slip cycle)
+SLOW_REFINE_ROUNDS = 2    # the stick-slip screen: refinements of the best magnitude between its neighbours
+SLOW_REFINE_POINTS = 9
+SLOW_FD_STEP = 0.5        # x units (effect scales, prior sds) of the slow fit's finite differences
+
+
+class SlowEvaluator:
+    """An Evaluator's residuals as means over blocks of SLOW_WINDOW_S, times sqrt(samples per block).
+
+    Where a part stick-slips, the instant of each slip moves by milliseconds with the break-away (and with
+    the local error of any integrator: docs/core.md#accuracy), so the trajectory cost is a needle around the
+    truth (docs/diagnosis.md). A block mean over a window longer than the slip cycle keeps where the part
+    is on average (how far it lags, how much it overshoots) and averages the phase out, so the cost is a
+    smooth bowl (measured on a rod stiction case, below). White noise of sd 1 stays sd 1 (the sqrt scaling),
+    so the same rules read its rows, with one row per block instead of per sample.
+    """
+
+    def __init__(self, ev: Evaluator, window_s: float | None = None):
+        self.ev = ev
+        self.window_s = SLOW_WINDOW_S if window_s is None else window_s
+        self.row_channels: list = []  # the channel of each row of the last residuals() call
+
+    def params(self, knobs, X, ties):
+        return self.ev.params(knobs, X, ties)
+
+    def residuals(self, P: np.ndarray, part: str) -> np.ndarray:
+        from .fit import FAILED_RESIDUAL
+        ev = self.ev
+        rows, labels = [], []
+        for test, (y, failed) in zip(ev.tests, ev.simulate(P, part)):
+            if y is None:
+                continue
+            mask = (test.fit_mask if part == "fit" else test.heldout_mask)[: y.shape[2]]
+            dt = float(np.median(np.diff(test.time_s)))
+            m = max(1, int(round(self.window_s / dt)))
+            for col, meas in test.channels.items():
+                r = (y[:, ev.out_index[ev.channels[col]], :][:, mask] - meas[: y.shape[2]][mask]) / test.sigma[col]
+                r[failed] = FAILED_RESIDUAL
+                r[~np.isfinite(r)] = FAILED_RESIDUAL
+                k = (r.shape[1] // m) * m
+                rows.append(r[:, :k].reshape(r.shape[0], -1, m).mean(axis=2) * np.sqrt(m))
+                labels += [col] * (k // m)
+        self.row_channels = labels
+        return np.concatenate(rows, axis=1)
+
+    def slow_error(self, R: np.ndarray) -> dict:
+        """Per channel, the slow model error's rms in noise sds (0 for a perfect model: E[row^2] = 1 + m e^2)."""
+        labels = np.array(self.row_channels)
+        m = max(1, int(round(self.window_s / float(np.median(np.diff(self.ev.tests[0].time_s))))))
+        return {col: np.sqrt(np.maximum(np.mean(R[:, labels == col] ** 2, axis=1) - 1.0, 0.0) / m)
+                for col in dict.fromkeys(self.row_channels)}
+
+
+def stick_slip_pass(ev, setup, cand_knobs: dict, bknobs: list, bfit, ties_all: dict) -> dict:
+    """After ``unexplained``: the stick-slip candidates (``setup.stick_slip``) judged on the slow cost.
+
+    The baseline is calibrated again on the slow cost (so it is not charged for the phase either), each
+    candidate's effect parameter is screened over its whole range (``magnitude_grid``) from there in one
+    batched call and the best point fitted (all the candidate's knobs). The verdict rules are the trajectory
+    verdict's on the held-out slow rows: BIC gain >= SCORE_MARGIN (N = blocks), at least EXCESS_REMOVED of the
+    baseline's slow excess removed, and the slow error below CLOSE_TO_WHITE noise sd on every channel.
+    Returns {"candidate": name or None, "fit": FitResult or None, "slow": the figures for the report}.
+    """
+    slow = SlowEvaluator(ev)
+    b_slow = fit(slow, bknobs, {}, bfit.x)
+    fits, rows = {}, {}
+    for effect in setup.stick_slip:
+        knobs = cand_knobs[effect]
+        xb = _x_for(knobs, b_slow.values)
+        grid = []
+        for j, k in enumerate(knobs):
+            if k.prior:
+                continue
+            for xj in magnitude_grid(k):
+                x = xb.copy()
+                x[j] = xj
+                grid.append(x)
+        ties = ties_all.get(effect, {})
+        j = next(i for i, k in enumerate(knobs) if not k.prior)
+        for _round in range(SLOW_REFINE_ROUNDS + 1):
+            P = np.column_stack([slow.params(knobs, x[None, :], ties)[:, 0] for x in grid])
+            costs = np.mean(slow.residuals(P, "fit") ** 2, axis=1)
+            at = sorted(x[j] for x in grid)
+            x_best = grid[int(np.argmin(costs))]
+            i = at.index(x_best[j])
+            # between the best point's neighbours, SLOW_REFINE_POINTS more (the magnitude grid is x2.2 apart)
+            lo_j, hi_j = at[max(i - 1, 0)], at[min(i + 1, len(at) - 1)]
+            grid = [x_best]
+            for xj in np.linspace(lo_j, hi_j, SLOW_REFINE_POINTS):
+                x = x_best.copy()
+                x[j] = xj
+                grid.append(x)
+        # a secant over a whole scale unit: at the scale of a few newtons the slow cost still carries the
+        # slips' residual phase (a ripple of a few % of its value), which a 2 % finite difference would read as the slope
+        fits[effect] = fit(slow, knobs, ties, x_best, fd_step=SLOW_FD_STEP)
+    sets = [("baseline", bknobs, b_slow.x, {})] + [(e, cand_knobs[e], f.x, ties_all.get(e, {})) for e, f in fits.items()]
+    P = np.column_stack([slow.params(k, x[None, :], ti)[:, 0] for _e, k, x, ti in sets])
+    R = slow.residuals(P, "heldout")
+    n = R.shape[1]
+    J = np.mean(R ** 2, axis=1)
+    errors = slow.slow_error(R)
+    score = n * np.log(J) + np.array([len(k) for _e, k, _x, _ti in sets]) * np.log(n)
+    for i, (effect, _k, _x, _ti) in enumerate(sets):
+        rows[effect] = {"heldout_J": float(J[i]), "score": float(score[i]),
+                        "slow_error_sd": {c: float(v[i]) for c, v in errors.items()}}
+    best = min(fits, key=lambda e: rows[e]["score"]) if fits else None
+    excess = rows["baseline"]["heldout_J"] - 1.0
+    checks = {}
+    named = None
+    if best is not None:
+        checks = {"score_gain": rows["baseline"]["score"] - rows[best]["score"],
+                  "excess_removed": (rows["baseline"]["heldout_J"] - rows[best]["heldout_J"]) / excess if excess > 0 else 0.0,
+                  "best_slow_error_sd": max(rows[best]["slow_error_sd"].values())}
+        if (checks["score_gain"] >= SCORE_MARGIN and checks["excess_removed"] >= EXCESS_REMOVED
+                and checks["best_slow_error_sd"] <= CLOSE_TO_WHITE):
+            named = best
+    return {"candidate": named, "fit": fits.get(named), "baseline_fit": b_slow,
+            "slow": {"window_s": slow.window_s, "heldout_rows": int(n), "best": best, "checks": checks,
+                     "sets": rows, "params": {e: {n_: f.values[n_] for n_ in setup.candidates[e]} for e, f in fits.items()},
+                     "params_sd": {e: {n_: f.sd[n_] for n_ in setup.candidates[e]} for e, f in fits.items()}}}
 
 
 def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, dt_s: float | None = None,
@@ -282,6 +408,25 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
         verdict = best["candidate"]
     else:
         verdict = "unexplained"
+    stick_slip = None
+    if verdict == "unexplained" and setup.stick_slip:
+        # a part that stick-slips: the slip's phase is not comparable, so its candidates are judged on the slow cost
+        stick_slip = stick_slip_pass(ev, setup, cand_knobs, bknobs, bfit, ties_all)
+        if stick_slip["candidate"] is not None:
+            verdict = stick_slip["candidate"]
+            fits[verdict] = stick_slip["fit"]
+            knobs = cand_knobs[verdict]
+            P_ss = ev.params(knobs, fits[verdict].x[None, :], ties_all.get(verdict, {}))
+            h_ss = _heldout_summary(ev, tests, P_ss, stroke, [len(knobs)], setup.segments)[0]
+            eff_names = list(setup.candidates[verdict])
+            best = {"effect": vocabulary_effect(verdict), "site": setup.sites.get(verdict), "candidate": verdict,
+                    "score": h_ss["score"], "heldout_rmse": h_ss["rmse"], "heldout_J": h_ss["J"],
+                    "structure": h_ss["structure"], "fitted": True,
+                    "params": {n: fits[verdict].values[n] for n in eff_names},
+                    "params_sd": {n: fits[verdict].sd[n] for n in eff_names}, "_all": fits[verdict].values, "_h": h_ss}
+            ranking = [r for r in ranking if r["candidate"] != verdict]
+            ranking.insert(0, best)
+        checks["stick_slip"] = stick_slip["slow"]
     named = verdict not in ("none", "unexplained")
     cause = vocabulary_effect(verdict)
     runner = ranking[1] if named else ranking[0]
@@ -357,6 +502,18 @@ def _fmt(v: float) -> str:
     return f"{v:.4g}"
 
 
+def _ss_reason(ss: dict) -> str:
+    c = ss["checks"]
+    why = []
+    if c["score_gain"] < SCORE_MARGIN:
+        why.append(f"score gain {c['score_gain']:.0f} < {SCORE_MARGIN:g}")
+    if c["excess_removed"] < EXCESS_REMOVED:
+        why.append(f"{100 * c['excess_removed']:.0f} % of the slow excess removed < {100 * EXCESS_REMOVED:g} %")
+    if c["best_slow_error_sd"] > CLOSE_TO_WHITE:
+        why.append(f"slow error {c['best_slow_error_sd']:.2f} > {CLOSE_TO_WHITE:g} noise sd")
+    return "; ".join(why)
+
+
 def text(result: dict) -> str:
     b, e = result["baseline"], result["extended"]
     lines = [f"sims diagnose: model {result['model']}, data {', '.join(result['data'])}"]
@@ -379,6 +536,15 @@ def text(result: dict) -> str:
         ps = ", ".join(f"{n} = {_fmt(v)}" + (f" +- {_fmt(r['params_sd'][n])}" if n in r["params_sd"] else "") for n, v in r["params"].items())
         lines.append(f"   {r['candidate']:30s} score {r['score']:10.0f}  position RMSE {r['heldout_rmse'] * 1e6:9.3g} um  "
                      f"slow error {r['structure']:7.2f} sd  {'fitted' if r['fitted'] else 'scan only'}  {ps}")
+    ss = result["checks"].get("stick_slip")
+    if ss and ss.get("best"):
+        b_ss, c_ss = ss["sets"]["baseline"], ss["sets"][ss["best"]]
+        lines.append(f"   stick-slip pass (the trajectory verdict was unexplained; {ss['window_s']:g} s block means, "
+                     f"the slips' phase averaged out): best {ss['best']} "
+                     + ", ".join(f"{n} = {_fmt(v)} +- {_fmt(ss['params_sd'][ss['best']][n])}" for n, v in ss["params"][ss["best"]].items())
+                     + f"; held-out slow score {b_ss['score']:.0f} -> {c_ss['score']:.0f}, slow error "
+                     + ", ".join(f"{c} {b_ss['slow_error_sd'][c]:.2f} -> {v:.2f}" for c, v in c_ss["slow_error_sd"].items())
+                     + f" noise sd ({'named' if result['candidate'] == ss['best'] else 'not named: ' + _ss_reason(ss)})")
     ru = result["runner_up"]
     lines.append(f"   verdict: {result['cause']}" + (f" at the {result['site']}" if result.get("site") else "")
                  + (f"; runner-up {ru['effect']}" + (f" at the {ru['site']}" if ru.get("site") else "")

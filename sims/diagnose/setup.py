@@ -47,6 +47,8 @@ class DiagnosisSetup:
     synthesise: Callable | None = None  # or main(argv) of the model's own synthetic-run generator
     sites: dict = field(default_factory=dict)  # candidate -> where it acts, in words (the verdict names it)
     discovery_sites: dict = field(default_factory=dict)  # site -> what sims.diagnose.discover may correct there
+    stick_slip: tuple = ()        # candidates that make a part stick-slip: judged again on the slow cost after
+                                  # `unexplained` (bic_scan's stick-slip pass; the phase of a slip is not comparable)
 
 
 def vocabulary_effect(candidate: str) -> str:

@@ -280,4 +280,7 @@ SETUP = DiagnosisSetup(
     synthetic_test=SYNTHETIC_TEST,
     sites=SITES,
     discovery_sites=DISCOVERY_SITES,
+    # a break-away above the sliding friction makes the part stick-slip: the slip's instant moves by milliseconds
+    # with the break-away (a needle in the trajectory cost, docs/diagnosis.md), so these are judged on the slow cost
+    stick_slip=("stiction", "stiction@spool"),
 )
