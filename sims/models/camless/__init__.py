@@ -20,7 +20,8 @@ MODEL = declare_model(
     # worst 0.075 %; 0.063 % at 3e-5; at 1e-4 18 of 60, worst 0.22 %: tests/test_accuracy.py, docs/models/camless.md)
     default_tolerance=5e-5,
     # The run-time estimate of sims.guards, which counts 500 steps per simulated second under error control:
-    # 4.98 ms per variant of the 0.122 s full-throttle test (python -m benchmarks.camless_speed) is 1.2e4 of those a second.
+    # 4.98 ms per variant of the 0.122 s full-throttle test at 3e-5 (python -m benchmarks.camless_speed; 3.6 ms at 5e-5)
+    # is 1.2e4 of those a second: kept, an estimate errs on the long side.
     variant_steps_per_s=1.2e4,
     metrics=metrics.METRICS,
     profiles=profiles,
