@@ -87,6 +87,19 @@ def magnitude_grid(knob: Knob) -> np.ndarray:
     return np.array(points)
 
 
+def magnitude_rows(knobs, x_base: np.ndarray) -> list:
+    """Screen rows of a candidate: x_base with one effect knob at a time on its ``magnitude_grid``."""
+    rows = []
+    for j, k in enumerate(knobs):
+        if k.prior:
+            continue
+        for xj in magnitude_grid(k):
+            x = x_base.copy()
+            x[j] = xj
+            rows.append(x)
+    return rows
+
+
 def _x_for(knobs, values: dict) -> np.ndarray:
     """x of a knob list reproducing parameter values (where known), else 0."""
     return np.array([(values[k.name] - k.start) / k.unit if k.name in values else 0.0 for k in knobs])
@@ -191,15 +204,7 @@ def stick_slip_pass(ev, setup, cand_knobs: dict, bknobs: list, bfit, ties_all: d
     fits, rows = {}, {}
     for effect in setup.stick_slip:
         knobs = cand_knobs[effect]
-        xb = _x_for(knobs, b_slow.values)
-        grid = []
-        for j, k in enumerate(knobs):
-            if k.prior:
-                continue
-            for xj in magnitude_grid(k):
-                x = xb.copy()
-                x[j] = xj
-                grid.append(x)
+        grid = magnitude_rows(knobs, _x_for(knobs, b_slow.values))
         ties = ties_all.get(effect, {})
         j = next(i for i, k in enumerate(knobs) if not k.prior)
         for _round in range(SLOW_REFINE_ROUNDS + 1):
@@ -278,14 +283,9 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
         knobs = _effect_knobs(setup, effect, bknobs)
         cand_knobs[effect] = knobs
         for x_base in (_x_for(knobs, bvalues), np.zeros(len(knobs))):
-            for j, k in enumerate(knobs):
-                if k.prior:
-                    continue
-                for xj in magnitude_grid(k):
-                    x = x_base.copy()
-                    x[j] = xj
-                    rows.append(x)
-                    owners.append(effect)
+            grid = magnitude_rows(knobs, x_base)
+            rows += grid
+            owners += [effect] * len(grid)
     # a Gauss-Newton step from the calibrated baseline per candidate (a score test): all the finite differences
     # of all candidates' parameters in the same call; it sees effects whose parameters only act jointly
     # (a decalibration: zero, span and LVDT offset together), which one-at-a-time screen points miss
