@@ -164,8 +164,9 @@ def _copy(case: Path, to: Path) -> Path:
 def test_clean_cases_are_none(clean_cases, seed):
     r = diagnose([str(clean_cases[seed] / "test.csv")], dt_s=DT, keep_traces=False)
     assert r["cause"] == "none", r["checks"]
+    # discovery ran (by default after `none`) and kept no term: no absorbed effect is invented on clean data
+    assert r["discovery"]["terms"] == [], r["discovery"]["trail"]
     assert r["gain_pct"] == 0.0
-    assert "discovery" not in r  # discovery runs after `unexplained` only (or with --discover)
 
 
 def test_discovery_writes_out_a_sensor_non_linearity(clean_cases, tmp_path):
@@ -214,6 +215,11 @@ OUT_OF_VOCABULARY = {
 }
 # the coefficient the right term must have, from the truth's overrides (default: the hidden extension parameter itself)
 OOV_EXPECTED = {"backlash": lambda overrides: -0.5 * overrides["lever_backlash_m"]}
+# a magnitude set instead of the seed's draw: seed 64 draws a 0.56 mm play, whose footprint the calibrated guide mass
+# takes down to the load pin's noise (held-out RMSE 5.02 N against its 5.08 N estimate: no error above the noise
+# for the gain check to measure, though the right term is found and pays 212 score points); 1.5 mm, inside the
+# generator's 0.5-2 mm range, leaves 5.31 N (measured, docs/diagnosis.md)
+OOV_SET = {"backlash": ("lever_backlash_m=0.0015",)}
 OOV_CHANNEL = {"backlash": "force_n"}  # the channel whose held-out error above the noise is checked (default position_m)
 # one seed per case, fixed (the first three as they were when the cases were the sorted list's 61, 62, 63)
 OOV_SEEDS = {"position_dependent_friction": 61, "pressure_dependent_leakage": 62, "quadratic_damping": 63, "backlash": 64}
@@ -231,29 +237,37 @@ def _oov_hidden(effect: str, overrides: dict) -> float:
 # from below and its low ones from above, so a friction growing with lift looks like a downward load growing
 # with lift; the true term fits far better (fit J 1.08 with the true baseline knobs against 9.2) but the
 # search does not reach it from the calibrated baseline.
-# Known failure (measured, docs/diagnosis.md): backlash answers `none`, not `unexplained`: the play lightens the load at
-# the pin by k (b/a)^2 b/2 (a lower spring preload or a lighter guide on this rig), the calibration takes most of it
-# as a lighter guide (guide mass within its 10 % prior) and the slow load-pin error left is below the verdict's
-# 0.5 noise sd; with --discover the offset is found in the lever kinematics, of the right sign and size.
-# Run only when asked (DIAGNOSE_OOV_ALL=1: 2.5 min more, measured 351 s against 207 s).
+# Backlash: the play lightens the load at the pin by k (b/a)^2 b/2 (a lower spring preload or a lighter guide on this
+# rig), the calibration takes most of it as a lighter guide and the residuals are white (the named rule says `none`);
+# discovery, run by default after `none` too (st_lp's DiagnosisSetup.discover_after), finds the offset in the lever
+# kinematics and, as it pays the held-out margin over the baseline and over the best named candidate, the verdict
+# becomes `unexplained`.
+# A known failure runs only when asked (DIAGNOSE_OOV_ALL=1).
 OOV_KNOWN_FAILURES = {
     "position_dependent_friction": "found as a lift-dependent load (y/stroke)^2: docs/diagnosis.md",
-    "backlash": "verdict none: the calibration absorbs the play as a lighter guide (docs/diagnosis.md)",
 }
 OOV_RUN = sorted(e for e in OUT_OF_VOCABULARY if e not in OOV_KNOWN_FAILURES or os.environ.get("DIAGNOSE_OOV_ALL"))
 
 
 @pytest.fixture(scope="module")
 def out_of_vocabulary_cases(tmp_path_factory):
-    """One generator call for every out-of-vocabulary case run, each diagnosed with --discover."""
+    """The out-of-vocabulary cases run (one generator call, plus one per OOV_SET case), each diagnosed with the
+    default discovery (after `none` or `unexplained`)."""
     tmp = tmp_path_factory.mktemp("oov")
     args = [sys.executable, "-m", "sims.diagnose.synth", "--duration", str(OOV_DURATION_S)]
-    for effect in OOV_RUN:  # a case's seed is its own (OOV_SEEDS): the same case either way
+    drawn = [e for e in OOV_RUN if e not in OOV_SET]
+    for effect in drawn:  # a case's seed is its own (OOV_SEEDS): the same case either way
         args += ["--seed", str(OOV_SEEDS[effect]), "--effect", effect, "--out", str(tmp / effect)]
-    subprocess.run(args, check=True, capture_output=True)
+    if drawn:
+        subprocess.run(args, check=True, capture_output=True)
+    for effect in sorted(set(OOV_RUN) & set(OOV_SET)):  # --set applies to every case of a call: one call each
+        sets = [a for v in OOV_SET[effect] for a in ("--set", v)]
+        subprocess.run([sys.executable, "-m", "sims.diagnose.synth", "--duration", str(OOV_DURATION_S), "--seed",
+                        str(OOV_SEEDS[effect]), "--effect", effect, "--out", str(tmp / effect), *sets],
+                       check=True, capture_output=True)
     out = {}
     for effect in OOV_RUN:
-        r = diagnose([str(tmp / effect / "test.csv")], dt_s=DT, keep_traces=False, discover=True)
+        r = diagnose([str(tmp / effect / "test.csv")], dt_s=DT, keep_traces=False)  # discovery by default
         out[effect] = (json.loads((tmp / effect / "truth.json").read_text()), r)
     return out
 

@@ -255,7 +255,9 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
     """Diagnose measured tests (read and split by the pipeline); returns the report as a plain dict
     (JSON-able apart from ``_traces``). ``mode`` and ``log`` are not used: the split is reported per file.
     ``discover``: True runs ``sims.diagnose.discover`` after the verdict, False never, None (the default) when
-    the verdict is ``unexplained``."""
+    the verdict is one of the setup's ``discover_after`` (st_lp: ``none`` or ``unexplained``). After ``none`` a kept
+    term makes the verdict ``unexplained``: the calibration absorbed an effect whose footprint a correction term
+    still fits better on the held-out data (backlash in the lever linkage, docs/diagnosis.md)."""
     t_start = time.perf_counter()
     for test in tests:
         test.set_parts(fit_parts, held_parts)
@@ -467,7 +469,7 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
                    "solver": ev.solver.describe()},
     }
     b_tr = None
-    if (discover or (discover is None and verdict == "unexplained")) and setup.discovery_sites:
+    if (discover or (discover is None and verdict in setup.discover_after)) and setup.discovery_sites:
         from .discover import discover as discover_terms
         named = {"effect": ranking[0]["effect"], "site": ranking[0]["site"], "heldout_rmse": ranking[0]["heldout_rmse"],
                  "score": ranking[0]["score"]}
@@ -482,6 +484,11 @@ def run(spec, setup, tests: list, fit_parts: list, held_parts: list, mode: str, 
                 overrides.update(term["extension"]["parameters"])
         if found["terms"]:
             overrides.update(found["baseline_refit"])
+            if verdict == "none" and found["heldout_score"]["after"] <= ranking[0]["score"] - SCORE_MARGIN:
+                # white residuals, yet a term pays the held-out margin over the baseline and over the best named
+                # candidate (a named effect that explains the data as well is preferred): an absorbed effect
+                result["cause"] = result["candidate"] = "unexplained"
+                checks["discovered_after_none"] = True
         result["timing"].update(seconds=time.perf_counter() - t_start, variant_simulations=ev.n_sim)
     if keep_traces:
         Pt = np.column_stack([P[:, 0], ev.params(cand_knobs[verdict], fits[verdict].x[None, :], ties_all.get(verdict, {}))[:, 0]]
@@ -549,7 +556,9 @@ def text(result: dict) -> str:
     lines.append(f"   verdict: {result['cause']}" + (f" at the {result['site']}" if result.get("site") else "")
                  + (f"; runner-up {ru['effect']}" + (f" at the {ru['site']}" if ru.get("site") else "")
                     + f", {ru['score_gap']:.0f} score units behind"
-                                                     if "score_gap" in ru else f"; best candidate {ru['effect']}"))
+                                                     if "score_gap" in ru else f"; best candidate {ru['effect']}")
+                 + ("; the baseline's residuals are white, but the term discovered below pays for itself on the "
+                    "held-out data: an effect the calibration absorbed" if result["checks"].get("discovered_after_none") else ""))
     if e["effect"]:
         lines.append(f"4. extended model ({e['effect']}): " + ", ".join(
             f"{n} = {_fmt(result['ranking'][0]['params'][n])} +- {_fmt(result['ranking'][0]['params_sd'].get(n, float('nan')))}"

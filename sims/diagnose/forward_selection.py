@@ -461,7 +461,7 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
     d = select(problem, fit_parts, held_parts, max_effects, log=log)
     base_v, ext_v = d["baseline"]["values"], d["extended"]["values"]
     found = None
-    if (discover or (discover is None and d["cause"] == "unexplained")) and setup.discovery_sites:
+    if (discover or (discover is None and d["cause"] in setup.discover_after)) and setup.discovery_sites:
         found = discover_terms(problem, fit_parts, held_parts, d, bb, log=log)
 
     # 3. residuals per segment of the held-out part, before and after

@@ -283,4 +283,8 @@ SETUP = DiagnosisSetup(
     # a break-away above the sliding friction makes the part stick-slip: the slip's instant moves by milliseconds
     # with the break-away (a needle in the trajectory cost, docs/diagnosis.md), so these are judged on the slow cost
     stick_slip=("stiction", "stiction@spool"),
+    # discovery after `none` too: a play in the lever linkage is absorbed by the calibration as a lighter guide
+    # (white residuals) and only a discovered rod-pin offset shows it; on clean data discovery keeps nothing
+    # (measured 5 of 5 clean cases, the best held-out score gain -6 against the margin 50; docs/diagnosis.md)
+    discover_after=("none", "unexplained"),
 )
