@@ -209,9 +209,9 @@ CHAMBERS = ("cap chamber continuity", "rod chamber continuity", "piston (both ch
 # the pin, 2 um on the rod): the error above the noise is measured on the load pin.
 OUT_OF_VOCABULARY = {
     "quadratic_damping": (("rod force balance",), ("v|v|",), -1.0, True),
-    "position_dependent_friction": (("rod force balance",), ("sgn(v) y/stroke",), -1.0, True),  # fails: docs/diagnosis.md
+    "position_dependent_friction": (("rod force balance",), ("sgn(v) y/stroke",), -1.0, True),
     "pressure_dependent_leakage": (CHAMBERS, ("sqrt|p1 - p2|", "sqrt|p2 - p1|"), -1.0, False),
-    "backlash": (("lever kinematics",), ("offset",), -1.0, True),  # fails: docs/diagnosis.md
+    "backlash": (("lever kinematics",), ("offset",), -1.0, True),
 }
 # the coefficient the right term must have, from the truth's overrides (default: the hidden extension parameter itself)
 OOV_EXPECTED = {"backlash": lambda overrides: -0.5 * overrides["lever_backlash_m"]}
@@ -243,9 +243,7 @@ def _oov_hidden(effect: str, overrides: dict) -> float:
 # kinematics and, as it pays the held-out margin over the baseline and over the best named candidate, the verdict
 # becomes `unexplained`.
 # A known failure runs only when asked (DIAGNOSE_OOV_ALL=1).
-OOV_KNOWN_FAILURES = {
-    "position_dependent_friction": "found as a lift-dependent load (y/stroke)^2: docs/diagnosis.md",
-}
+OOV_KNOWN_FAILURES: dict = {}  # none since position-dependent friction is found (discover.TRIES_PER_STEP 2 -> 4)
 OOV_RUN = sorted(e for e in OUT_OF_VOCABULARY if e not in OOV_KNOWN_FAILURES or os.environ.get("DIAGNOSE_OOV_ALL"))
 
 

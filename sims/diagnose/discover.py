@@ -24,9 +24,10 @@ baseline knobs refitted with every term under their Gaussian priors:
    balance column a signed magnitude grid (``GRID_SCALES``; at the first step also around the knobs' design
    values), refined at a log-parabola's vertex, its best points with the knobs re-solved
    (``PROFILE_STEPS``);
-3. the best ``TRIES_PER_STEP`` columns in turn are refitted with the chosen terms and the knobs by
+3. the best ``TRIES_PER_STEP`` columns are each refitted with the chosen terms and the knobs by
    Gauss-Newton with the simulator (finite-difference Jacobian in one call per iteration, the step
-   simulated at ``LINE_SEARCH`` of its length in one more, at most ``GN_ITERATIONS``);
+   simulated at ``LINE_SEARCH`` of its length in one more, at most ``GN_ITERATIONS``) and taken in the
+   order of their refitted cost (the ranking of step 2 moves the knobs by one linear step only);
 4. a term is **kept only if the held-out score** N ln J + k ln N (all channels, J the mean squared
    normalised residual, k the number of terms: the verdict's score) **falls by at least** ``KEEP_MARGIN``;
    then each earlier term is refitted away once and dropped if it no longer pays for itself (backward
@@ -49,7 +50,7 @@ LINE_SEARCH = (1.0, 0.5, 0.2)  # fractions of each Gauss-Newton step simulated (
 STEP_LENGTHS = (1.0, 0.3)  # fractions of each candidate's first linear step simulated in the selection
 GRID_SCALES = (3.0, 10.0, 30.0, 100.0)  # balance columns alone at +- these many scale units (selection)
 PROFILE_STEPS = 2         # linear knob steps after a balance column's best grid point (each one batched call)
-TRIES_PER_STEP = 2        # candidates refitted and scored on the held-out part before selection stops
+TRIES_PER_STEP = 4        # candidates refitted with the simulator, then scored on the held-out part in the order of their refitted cost
 
 SENSOR_FEATURES = {
     "offset": "a zero offset",
@@ -368,15 +369,23 @@ def discover(ev, tests: list, start: np.ndarray, sites: dict, best_named: dict |
         ranked.sort(key=lambda x: x[0])
         steps.append([{"site": cols.cols[i]["site"], "feature": cols.cols[i]["feature"], "fit_cost": c_} for c_, i, _t in ranked[:6]])
         kept = False
+        # the best TRIES_PER_STEP columns refitted with the simulator, then tried on the held-out part in the
+        # order of their refitted cost: the cheap ranking above moves only the knobs' linear step, and a
+        # calibration that absorbed part of the effect can put a wrong term first there (measured, docs/diagnosis.md)
+        refits = []
         for cost_step, i, t_start in ranked[:TRIES_PER_STEP]:
+            trial_theta, trial_sd, cost_refit = _refit(search, t_start, chosen + [i])
+            refits.append((cost_refit, cost_step, i, trial_theta, trial_sd))
+            steps[-1][len(refits) - 1]["fit_cost_refitted"] = float(cost_refit)
+        refits.sort(key=lambda x: x[0])
+        for cost_refit, cost_step, i, trial_theta, trial_sd in refits:
             trial_chosen = chosen + [i]
-            trial_theta, trial_sd, _cost = _refit(search, t_start, trial_chosen)
             R_h, _F, failed, _l = search.evaluate([trial_theta], "heldout")
             score_trial, _j = _score(R_h[0], len(trial_chosen))
             c = cols.cols[i]
             kept = bool(not failed[0] and score_now - score_trial >= KEEP_MARGIN)
             trail.append({"site": c["site"], "feature": c["feature"], "fit_cost_of_step": float(cost_step),
-                          "heldout_score_gain": float(score_now - score_trial), "kept": kept, "failed": bool(failed[0])})
+                          "fit_cost_refitted": float(cost_refit), "heldout_score_gain": float(score_now - score_trial), "kept": kept, "failed": bool(failed[0])})
             if kept:
                 theta, chosen, sds, score_now = trial_theta, trial_chosen, trial_sd, score_trial
                 break

@@ -111,9 +111,12 @@ BALANCE_SITES = {
         "kind": "balance", "reading": "rod force", "channel": "position_m", "resembles": _rod_resembles,
         "equation": "seed 000 eq. 3: M y'' = p1 A1 - p2 A2 - sigma y' - F_load - F_r + extra rod force (on the rod, + opening)",
         "features": {
-            "sgn(v)": {"parameter": "extra_rod_force_sgn_v_n", "scale": 50.0, "symbol": "sgn(v)", "meaning": "a Coulomb-like force"},
+            # the two sgn(v) terms are friction levels inside the rod's elasto-plastic law (rhs.discovered_friction_levels):
+            # they stick and slip as the packing's own friction, with no smoothing of sgn(v) at v = 0
+            "sgn(v)": {"parameter": "extra_rod_force_sgn_v_n", "scale": 50.0, "symbol": "sgn(v)",
+                       "meaning": "a Coulomb friction (both levels of the rod's elasto-plastic law)"},
             "sgn(v) y/stroke": {"parameter": "extra_rod_force_sgn_v_x_n", "scale": 50.0, "symbol": "sgn(v) y/stroke",
-                                "meaning": "a friction that grows with position"},
+                                "meaning": "a friction that grows with position (both levels of the rod's elasto-plastic law)"},
             "v": {"parameter": "extra_rod_force_v_n_s_m", "scale": 200.0, "symbol": "v", "meaning": "a viscous force"},
             "v|v|": {"parameter": "extra_rod_force_v_abs_v_n_s2_m2", "scale": 1.0e4, "symbol": "v|v|",
                      "meaning": "a quadratic (turbulent) damping"},
@@ -127,7 +130,8 @@ BALANCE_SITES = {
         "kind": "balance", "reading": "spool force", "channel": "position_m", "resembles": _spool_resembles,
         "equation": "seed 000 eq. 1: M x_s'' = P_sec A - K (x_s + x0 + r y) - F_friction + F_flow + extra spool force (+ opening)",
         "features": {
-            "sgn(v_s)": {"parameter": "extra_spool_force_sgn_v_n", "scale": 1.0, "symbol": "sgn(v_s)", "meaning": "a Coulomb-like force"},
+            "sgn(v_s)": {"parameter": "extra_spool_force_sgn_v_n", "scale": 1.0, "symbol": "sgn(v_s)",
+                         "meaning": "a Coulomb friction (both levels of the spool's elasto-plastic law)"},
             "v_s": {"parameter": "extra_spool_force_v_n_s_m", "scale": 50.0, "symbol": "v_s", "meaning": "a viscous force"},
             "x_s": {"parameter": "extra_spool_force_x_n_m", "scale": 2000.0, "symbol": "x_s", "meaning": "a spring force"},
         }},

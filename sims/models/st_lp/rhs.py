@@ -31,7 +31,6 @@ from ...components.lever import backlash_driven_position, lever_reflected_mass, 
 from ...components.orifice import orifice_flow, orifice_flow_gain
 from ...components.shutters import full_opening_spacing, guide_steam_force, steam_flow_fraction
 from ...components.spool_valve import flow_force_gain, four_way_valve_flow_force, four_way_valve_flows
-from ...components.smooth import smooth_sign
 from ...components.spring import spring_pack_force
 from ...faults import fault_rows, fill_inverse_ramps, inverse_ramp_names, level_at
 from ...parameters import model_table, row_index
@@ -50,7 +49,7 @@ DERIVED_NAMES = (
 ) + inverse_ramp_names(FAULT_FAMILIES) + (
     "inv_mass", "inv_spool_mass", "inv_ih_tau", "inv_lvdt_tau", "inv_stribeck_v", "inv_loading_v", "inv_spring_engagement", "inv_shutter_span",
     "shutter_spacing_full_m", "shutter_seat_area_m2", "inv_shutter_pickup", "flow_force_gain",
-    "inv_stroke", "inv_discovery_sign_v", "inv_discovery_spool_sign_v",
+    "inv_stroke",
 )
 N_DERIVED = len(DERIVED_NAMES)
 DX = row_index("derived", DERIVED_NAMES)  # derived rows by name: DX.inv_mass, ...
@@ -102,8 +101,6 @@ def derive(blk, lane, stride):
         p(IX.orifice_discharge_coefficient), p(IX.flow_force_velocity_coefficient), p(IX.spool_port_width_m),
         p(IX.flow_force_jet_angle_deg))
     blk[base + DX.inv_stroke * stride] = 1.0 / p(IX.stroke_m)
-    blk[base + DX.inv_discovery_sign_v * stride] = 1.0 / p(IX.discovery_sign_velocity_m_s)
-    blk[base + DX.inv_discovery_spool_sign_v * stride] = 1.0 / p(IX.discovery_spool_sign_velocity_m_s)
 
 
 @jit
@@ -155,7 +152,8 @@ def steam_and_spring_load(blk, lane, stride, t, y):
 def spool_friction(blk, lane, stride, t, vs, zs):
     """Spool friction (sims.components.friction.elastoplastic_friction's six results) with its faults:
     contamination raises break-away more than Coulomb (contaminated_friction_levels, the same mapping as the
-    rod's), spool sticking adds spool_sticking_force_n x severity to the break-away force."""
+    rod's), spool sticking adds spool_sticking_force_n x severity to the break-away force; the discovery
+    extension extra_spool_force_sgn_v_n adds to both levels (as the rod's, rod_friction)."""
     def p(i):
         return blk[i * stride + lane]
     def d(i):
@@ -165,6 +163,7 @@ def spool_friction(blk, lane, stride, t, vs, zs):
     coulomb, breakaway = contaminated_friction_levels(
         p(IX.friction_coulomb_spool_n), p(IX.friction_breakaway_spool_n), s_cf,
         p(IX.contamination_coulomb_factor), p(IX.contamination_breakaway_factor))
+    coulomb, breakaway = discovered_friction_levels(coulomb, breakaway, p(IX.extra_spool_force_sgn_v_n))
     return elastoplastic_friction(
         vs, zs, coulomb, breakaway + s_ss * p(IX.spool_sticking_force_n), d(DX.inv_stribeck_v),
         p(IX.friction_presliding_displacement_spool_m), p(IX.friction_bristle_damping_ratio),
@@ -172,10 +171,27 @@ def spool_friction(blk, lane, stride, t, vs, zs):
 
 
 @jit
-def rod_friction(blk, lane, stride, t, v, z):
+def discovered_friction_levels(coulomb_n, breakaway_n, extra_n):
+    """(Fc, Fs) [N] with a discovery extension's friction term: both raised by -extra_n (extra_n < 0: more
+    friction, the sign convention of the other extra forces: + = along the motion), kept >= 0 and Fs >= Fc.
+
+    Why inside the friction law and not an extra force extra_n sgn(v): a sgn(v) needs a smoothing velocity
+    at v = 0, a numerical knob the discovered coefficient depended on (a case whose friction was sharper than
+    the model's smoothing got two spurious terms besides; docs/diagnosis.md); the elasto-plastic bristle
+    carries the level through v = 0 as it carries the packing's own friction. Exactly the physical levels
+    with extra_n = 0.
+    """
+    coulomb = max(coulomb_n - extra_n, 0.0)
+    return coulomb, max(breakaway_n - extra_n, coulomb)
+
+
+@jit
+def rod_friction(blk, lane, stride, t, v, z, xi):
     """Rod/packing and guide friction (elastoplastic_friction's six results), seed 000 eq. 3's F_r and
     sigma_cyl y', with contamination on break-away, Coulomb and the viscous part (its own factors: silt
-    locks the spool's micrometre clearances, while the rod's seals wipe it and wear; parameters.csv)."""
+    locks the spool's micrometre clearances, while the rod's seals wipe it and wear; parameters.csv), and the
+    discovery extension's friction (extra_rod_force_sgn_v_n + extra_rod_force_sgn_v_x_n xi, xi = y / stroke,
+    on both levels: discovered_friction_levels)."""
     def p(i):
         return blk[i * stride + lane]
     def d(i):
@@ -184,6 +200,8 @@ def rod_friction(blk, lane, stride, t, v, z):
     coulomb, breakaway = contaminated_friction_levels(
         p(IX.friction_coulomb_rod_n), p(IX.friction_breakaway_rod_n), s_cf,
         p(IX.contamination_rod_coulomb_factor), p(IX.contamination_rod_breakaway_factor))
+    coulomb, breakaway = discovered_friction_levels(
+        coulomb, breakaway, p(IX.extra_rod_force_sgn_v_n) + p(IX.extra_rod_force_sgn_v_x_n) * xi)
     viscous = p(IX.cylinder_damping_n_s_m) * (1.0 + s_cf * (p(IX.contamination_viscous_factor) - 1.0))
     return elastoplastic_friction(
         v, z, coulomb, breakaway, d(DX.inv_stribeck_v), p(IX.friction_presliding_displacement_rod_m),
@@ -248,11 +266,9 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
                                                      p(IX.spool_overlap_m), p(IX.spool_max_opening_m))
     # Discovery extension (sims diagnose --discover; parameters.csv "discovery extensions"): an extra force on
     # the spool [N], + = opening, a sparse correction of seed 000 eq. 1; exactly 0 with its parameters at 0.
-    sgn_vs, dsgn_vs = smooth_sign(vs * d(DX.inv_discovery_spool_sign_v))
-    f_extra_spool = (p(IX.extra_spool_force_sgn_v_n) * sgn_vs + p(IX.extra_spool_force_v_n_s_m) * vs
-                     + p(IX.extra_spool_force_x_n_m) * xs)
-    df_extra_spool_dv = (p(IX.extra_spool_force_sgn_v_n) * dsgn_vs * d(DX.inv_discovery_spool_sign_v)
-                         + p(IX.extra_spool_force_v_n_s_m))
+    # Its sgn(v_s) term is a friction level inside spool_friction (discovered_friction_levels).
+    f_extra_spool = p(IX.extra_spool_force_v_n_s_m) * vs + p(IX.extra_spool_force_x_n_m) * xs
+    df_extra_spool_dv = p(IX.extra_spool_force_v_n_s_m)
     inv_ms = d(DX.inv_spool_mass)
     jam_rate = 1.0e3  # 1/s: a jammed spool's velocity decays in ~1 ms and its position is frozen
     free = 1.0 - jammed
@@ -320,20 +336,17 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
 
     # --- rod, lever, spring, guide (seed 000 eqs. 2-3) ----------------------------------------------------
     f_load, _frac = steam_and_spring_load(blk, lane, stride, t, y)
-    fr_rod, dfz_rod, dfv_rod, rate_zr, drz_rod, drv_rod = rod_friction(blk, lane, stride, t, v, zr)
+    fr_rod, dfz_rod, dfv_rod, rate_zr, drz_rod, drv_rod = rod_friction(blk, lane, stride, t, v, zr, xi)
     f_stop, dstop = end_stop_force(y, v, 0.0, p(IX.cylinder_stroke_m), p(IX.rod_stop_stiffness_n_m), p(IX.rod_stop_damping_n_s_m))
     # Discovery extension: an extra force on the piston and rod [N], + = opening, acting below the load pin
     # (as the packing friction), a sparse correction of seed 000 eq. 3; exactly 0 with its parameters at 0.
-    # Features: sgn(v) (smooth_sign of v / discovery_sign_velocity_m_s), sgn(v) y / stroke, v, v |v|,
-    # y / stroke, (y / stroke)^2, p1 - p2, and (1 - y / (0.1 stroke))^2 within 10 % of stroke of the seat.
-    inv_sv = d(DX.inv_discovery_sign_v)
-    sgn_v, dsgn_v = smooth_sign(v * inv_sv)
+    # Features: v, v |v|, y / stroke, (y / stroke)^2, p1 - p2, and (1 - y / (0.1 stroke))^2 within 10 % of
+    # stroke of the seat; the sgn(v) and sgn(v) y / stroke terms are a friction level inside rod_friction.
     near = max(1.0 - 10.0 * xi, 0.0)
-    k_sgn = p(IX.extra_rod_force_sgn_v_n) + p(IX.extra_rod_force_sgn_v_x_n) * xi
-    f_extra_rod = (k_sgn * sgn_v + p(IX.extra_rod_force_v_n_s_m) * v + p(IX.extra_rod_force_v_abs_v_n_s2_m2) * v * abs(v)
+    f_extra_rod = (p(IX.extra_rod_force_v_n_s_m) * v + p(IX.extra_rod_force_v_abs_v_n_s2_m2) * v * abs(v)
                    + p(IX.extra_rod_force_x_n) * xi + p(IX.extra_rod_force_x2_n) * xi * xi
                    + p(IX.extra_rod_force_dp_m2) * dp12 + p(IX.extra_rod_force_near_stop_n) * near * near)
-    df_extra_rod_dv = k_sgn * dsgn_v * inv_sv + p(IX.extra_rod_force_v_n_s_m) + 2.0 * p(IX.extra_rod_force_v_abs_v_n_s2_m2) * abs(v)
+    df_extra_rod_dv = p(IX.extra_rod_force_v_n_s_m) + 2.0 * p(IX.extra_rod_force_v_abs_v_n_s2_m2) * abs(v)
     inv_m = d(DX.inv_mass)
     f_y = v
     f_v = (pressure_force(p1, p2, area_cap, area_rod) - fr_rod - f_load + f_stop + f_extra_rod) * inv_m
@@ -372,7 +385,7 @@ def outputs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     f_pressure = pressure_force(p1, p2, area_cap, area_rod)
     lift = linkage_position(blk, lane, stride, y) * d(DX.lever_ratio)
     f_load, frac = steam_and_spring_load(blk, lane, stride, t, y)
-    fr_rod = rod_friction(blk, lane, stride, t, v, zr)[0]
+    fr_rod = rod_friction(blk, lane, stride, t, v, zr, y * d(DX.inv_stroke))[0]
     mass = d(DX.moving_mass_kg)
     # Seed 000 eq. 3, right side: M y'' + sigma y' + F_load + F_r (sigma y' is inside fr_rod).
     f_dynamic = mass * acceleration + fr_rod + f_load
