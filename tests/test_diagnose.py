@@ -169,6 +169,20 @@ def test_clean_cases_are_none(clean_cases, seed):
     assert r["gain_pct"] == 0.0
 
 
+@pytest.mark.parametrize("coulomb,breakaway,extra,expected", [
+    (150.0, 150.0, 0.0, (150.0, 150.0)),      # no term: the physical levels exactly
+    (150.0, 150.0, -100.0, (250.0, 250.0)),   # k < 0: 100 N more friction on both levels
+    (150.0, 400.0, -100.0, (250.0, 500.0)),   # the stiction above Coulomb is kept (250 N), not added to
+    (150.0, 300.0, 200.0, (0.0, 100.0)),      # k > Fc: Coulomb floored at 0, break-away 300 - 200
+    (150.0, 160.0, 170.0, (0.0, 0.0)),        # both floored (Fs >= Fc >= 0)
+])
+def test_discovered_sgn_v_term_is_a_friction_level(coulomb, breakaway, extra, expected):
+    """st_lp's sgn(v) discovery terms raise both friction levels by -k (rhs.discovered_friction_levels): by hand,
+    Fc' = max(Fc - k, 0), Fs' = max(Fs - k, Fc')."""
+    from sims.models.st_lp.rhs import discovered_friction_levels
+    assert discovered_friction_levels(coulomb, breakaway, extra) == pytest.approx(expected, abs=1e-12)
+
+
 def test_discovery_writes_out_a_sensor_non_linearity(clean_cases, tmp_path):
     """An effect outside the vocabulary, a quadratic LVDT non-linearity (+0.5 /m (y - 25 mm)^2, up to 0.1 mm):
     no named effect explains it (`unexplained`), and discovery finds a term in the LVDT's output equation,
