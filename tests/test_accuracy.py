@@ -15,6 +15,8 @@ from sims.models import get_model
 from sims.core.block_loop import KERNEL_METHOD, generated_models, render_model
 from sims.core.rosenbrock import METHODS
 
+from worker_pool import solve_references
+
 SHIPPED = "campaigns/fault_sweep_overnight.yaml"
 
 
@@ -56,10 +58,10 @@ def position_errors(model: str, profile_name: str, params: np.ndarray, outputs: 
     stroke = params[spec.table.names.index(spec.stroke_parameter)]
     columns = [spec.output_names.index(name) for name in outputs]
     errors = np.empty(n)
-    for i in range(n):
+    references = solve_references(model, params, res.profile, [res.traces[i].time_s.to_numpy() for i in range(n)],
+                                  method="Radau", rtol=1e-8, atol_scale=1e-9)
+    for i, (ref, info) in enumerate(references):
         trace = res.traces[i]
-        ref, info = spec.solve_reference(spec, params[:, i], res.profile, trace.time_s.to_numpy(), method="Radau",
-                                         rtol=1e-8, atol_scale=1e-9)
         assert info["success"]
         errors[i] = max(np.max(np.abs(trace[spec.output_names[c]].to_numpy() - ref[:, c])) for c in columns) / stroke[i]
     return errors
@@ -290,10 +292,10 @@ def test_stick_slip_branch_converges():
     duration = spec.profiles.build_profile("step").duration_s
     params = faulted_population("st_lp", 60, duration, seed=7)[:, list(STICK_SLIP_WORST)]
     tight = simulate("st_lp", "step", params=params, record=(0, 1), rtol=5e-8, atol=5e-8)
-    for i in range(2):
+    references = solve_references("st_lp", params, tight.profile, [tight.traces[i].time_s.to_numpy() for i in range(2)],
+                                  method="Radau", rtol=1e-10, atol_scale=1e-11)
+    for i, (ref, info) in enumerate(references):
         trace = tight.traces[i]
-        ref, info = spec.solve_reference(spec, params[:, i], tight.profile, trace.time_s.to_numpy(), method="Radau",
-                                         rtol=1e-10, atol_scale=1e-11)
         assert info["success"]
         assert np.max(np.abs(trace.position_m.to_numpy() - ref[:, 0])) < 1e-3 * spec.table.by_name["stroke_m"].default
 

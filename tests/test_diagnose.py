@@ -1,6 +1,7 @@
 """sims diagnose: hidden-effect cases (generated in another process), clean cases, bad files, the report."""
 from __future__ import annotations
 
+import functools
 import json
 import os
 import subprocess
@@ -17,6 +18,8 @@ from sims.diagnose.core import diagnose
 from sims.diagnose.report import schema_structure
 from sims.models.st_lp.diagnosis import SYNTHETIC_TEST
 
+from worker_pool import map_in_workers
+
 EFFECT_RANGES = SYNTHETIC_TEST["effect_ranges"]
 BEHAVIOUR = Path(__file__).parent / "data" / "behaviour"  # recorded --json objects (tests/behaviour_record.py)
 
@@ -27,6 +30,12 @@ EFFECTS = sorted(EFFECT_RANGES)
 # gives 3 each, the sweep docs/diagnosis.md reports (its first 28 cases are these).
 N_EFFECT_CASES = int(os.environ.get("DIAGNOSE_CASES", "28"))
 CLEAN_SEEDS = (9001, 9002, 9003)
+
+
+def diagnose_in_workers(tests: list[Path]) -> list[dict]:
+    """``diagnose([test], dt_s=DT, keep_traces=False)`` of each file, in worker processes (tests/worker_pool.py:
+    the same function on the same file, so the same report; the fits' Python half no longer leaves a core idle)."""
+    return map_in_workers(functools.partial(diagnose, dt_s=DT, keep_traces=False), [([str(t)],) for t in tests])
 
 
 def _generate(tmp: Path, seed: int, effect: str) -> Path:
@@ -48,13 +57,8 @@ def cases(tmp_path_factory):
     for i, seed in enumerate(seeds):
         args += ["--seed", str(seed), "--effect", EFFECTS[i % len(EFFECTS)], "--out", str(tmp / f"case{seed}")]
     subprocess.run(args, check=True, capture_output=True)
-    rows = []
-    for seed in seeds:
-        case = tmp / f"case{seed}"
-        result = diagnose([str(case / "test.csv")], dt_s=DT, keep_traces=False)
-        truth = json.loads((case / "truth.json").read_text())
-        rows.append((truth, result))
-    return rows
+    results = diagnose_in_workers([tmp / f"case{seed}" / "test.csv" for seed in seeds])
+    return [(json.loads((tmp / f"case{seed}" / "truth.json").read_text()), result) for seed, result in zip(seeds, results)]
 
 
 # Measured (issue 20, before the spool's stiction and the LVDT span joined): 30 of 33 right (the target 90 %), gains 91-99.9 %; the three `stiction` cases answer
@@ -155,14 +159,20 @@ def clean_cases(tmp_path_factory):
     return {seed: tmp / f"case{seed}" for seed in CLEAN_SEEDS}
 
 
+@pytest.fixture(scope="module")
+def clean_diagnoses(clean_cases):
+    """The clean cases' diagnoses (discovery on by default after `none`), side by side in worker processes."""
+    return dict(zip(CLEAN_SEEDS, diagnose_in_workers([clean_cases[seed] / "test.csv" for seed in CLEAN_SEEDS])))
+
+
 def _copy(case: Path, to: Path) -> Path:
     import shutil
     return Path(shutil.copytree(case, to))
 
 
 @pytest.mark.parametrize("seed", CLEAN_SEEDS)
-def test_clean_cases_are_none(clean_cases, seed):
-    r = diagnose([str(clean_cases[seed] / "test.csv")], dt_s=DT, keep_traces=False)
+def test_clean_cases_are_none(clean_diagnoses, seed):
+    r = clean_diagnoses[seed]
     assert r["cause"] == "none", r["checks"]
     # discovery ran (by default after `none`) and kept no term: no absorbed effect is invented on clean data
     assert r["discovery"]["terms"] == [], r["discovery"]["trail"]
@@ -246,11 +256,10 @@ def _oov_hidden(effect: str, overrides: dict) -> float:
     return [v for n, v in overrides.items() if n.startswith("extra_")][0]
 
 
-# Known failure (measured, docs/diagnosis.md): a position-dependent rod friction -F1 sgn(v) y/stroke comes out as
-# a lift-dependent load -(1.2 F1) (y/stroke)^2 (F1 = 800 and 1574 N): the test pattern reaches its high holds
-# from below and its low ones from above, so a friction growing with lift looks like a downward load growing
-# with lift; the true term fits far better (fit J 1.08 with the true baseline knobs against 9.2) but the
-# search does not reach it from the calibrated baseline.
+# Position-dependent rod friction -F1 sgn(v) y/stroke was a known failure until 2026-12-22: the cheap ranking put a
+# lift-dependent load (y/stroke)^2 first (the test pattern reaches its high holds from below and its low ones from
+# above, so a friction growing with lift looks like a downward load growing with lift); discovery now refits its
+# best four candidates and keeps the best refitted one (docs/diagnosis.md).
 # Backlash: the play lightens the load at the pin by k (b/a)^2 b/2 (a lower spring preload or a lighter guide on this
 # rig), the calibration takes most of it as a lighter guide and the residuals are white (the named rule says `none`);
 # discovery, run by default after `none` too (st_lp's DiagnosisSetup.discover_after), finds the offset in the lever
@@ -277,11 +286,8 @@ def out_of_vocabulary_cases(tmp_path_factory):
         subprocess.run([sys.executable, "-m", "sims.diagnose.synth", "--duration", str(OOV_DURATION_S), "--seed",
                         str(OOV_SEEDS[effect]), "--effect", effect, "--out", str(tmp / effect), *sets],
                        check=True, capture_output=True)
-    out = {}
-    for effect in OOV_RUN:
-        r = diagnose([str(tmp / effect / "test.csv")], dt_s=DT, keep_traces=False)  # discovery by default
-        out[effect] = (json.loads((tmp / effect / "truth.json").read_text()), r)
-    return out
+    results = diagnose_in_workers([tmp / effect / "test.csv" for effect in OOV_RUN])  # discovery by default
+    return {effect: (json.loads((tmp / effect / "truth.json").read_text()), r) for effect, r in zip(OOV_RUN, results)}
 
 
 @pytest.mark.parametrize("effect", [

@@ -7,6 +7,7 @@ Two kinds of check:
 * live: ``sims diagnose --model eha`` runs the whole workflow on real data and must name the cause,
   gain on held-out data and beat the black box where the README says it does.
 """
+import functools
 import json
 import subprocess
 import sys
@@ -21,6 +22,8 @@ from sims.models.eha import diagnosis as D
 from sims.models.eha.data import read_run, run_conditions
 from sims.validation import eha_calibration as C
 from sims.simulate import metric_settings, run_kernel
+
+from worker_pool import map_in_workers
 
 MARGIN = 1.05  # test bound = measured figure x 1.05
 
@@ -139,21 +142,29 @@ def test_extended_beats_baseline_and_black_box(problem, cal, fit_run):
     assert gain >= 0.09
 
 
-def test_live_diagnosis_medium_run_names_load_leakage(data_dir):
+@pytest.fixture(scope="module")
+def live_diagnoses(data_dir):
+    """The two live diagnoses below, side by side in worker processes (tests/worker_pool.py: the same function
+    on the same files, so the same reports)."""
+    runs = {"medium": ("eha_3_3", ("eha_1_4", "eha_5_2")), "heavy": ("eha_5_2", ("eha_3_3",))}
+    jobs = [([str(data_dir / f"{fit}.csv")], "eha", [str(data_dir / f"{h}.csv") for h in held]) for fit, held in runs.values()]
+    return dict(zip(runs, map_in_workers(functools.partial(diagnose, max_effects=1), jobs)))
+
+
+def test_live_diagnosis_medium_run_names_load_leakage(live_diagnoses):
     """Live, the whole workflow on the lighter side: calibrated on eha_3_3, held out eha_1_4 and eha_5_2: verdict
     load_circuit_leakage (the pressure decay at hold), held-out cost J gain >= 15 % (19.1 % measured). With the
     heavy-run diagnosis below this is the README's 'the cause differs by load'."""
-    r = diagnose([str(data_dir / "eha_3_3.csv")], model="eha", holdout=[str(data_dir / "eha_1_4.csv"), str(data_dir / "eha_5_2.csv")],
-                 max_effects=1)
+    r = live_diagnoses["medium"]
     assert r["cause"] == "load_circuit_leakage"
     assert r["gain_pct"] >= 15.0
     assert r["extended"]["heldout"]["pressure_rmse_pa"] < r["baseline"]["heldout"]["pressure_rmse_pa"]
 
 
-def test_live_diagnosis_heavy_run_names_load_gas(data_dir):
+def test_live_diagnosis_heavy_run_names_load_gas(live_diagnoses):
     """Live, the whole workflow: calibrated on eha_5_2, held out eha_3_3: verdict load_circuit_air, the extended
     model's held-out position RMSE under the black box's and its baseline's (measured 0.296 vs 0.567 / 0.333 mm)."""
-    r = diagnose([str(data_dir / "eha_5_2.csv")], model="eha", holdout=[str(data_dir / "eha_3_3.csv")], max_effects=1)
+    r = live_diagnoses["heavy"]
     assert r["cause"] == "load_circuit_air"
     ext = r["extended"]["heldout"]["position_rmse_m"]
     assert ext <= 0.296e-3 * MARGIN
@@ -199,16 +210,30 @@ def test_reader_rejects_bad_file(tmp_path):
         read_run(bad)
 
 
-@pytest.mark.parametrize("effect", ["none", "load_circuit_leakage", "load_circuit_air", "spool_deadband"])
-def test_synthetic_hidden_effect_is_found(effect, tmp_path):
+# The slowest first, so that two workers finish together (measured on znver1: 312, 154, 121, 92, 13 s alone).
+SYNTHETIC_EFFECTS = ("position_friction", "load_circuit_leakage", "spool_deadband", "load_circuit_air", "none")
+
+
+@pytest.fixture(scope="module")
+def synthetic_diagnoses(tmp_path_factory):
     """Synthetic runs from the model itself (synth.py: baseline away from the defaults, the bench's sensor offset,
-    noise and quantisation), calibrated at one load level and held out at another: the diagnosis names the
-    hidden effect (or "none" when there is none). Needs no shared data."""
+    noise and quantisation), calibrated at one load level (6 kN / 2 kN) and held out at another (9.5 kN / 5 kN),
+    one pair per hidden effect, diagnosed side by side in worker processes. Needs no shared data."""
     from sims.models.eha import synth
-    fit_file, held_file = tmp_path / "fit.csv", tmp_path / "held.csv"
-    synth.make_run(fit_file, effect, 6000.0, 2000.0, seed=1)
-    synth.make_run(held_file, effect, 9500.0, 5000.0, seed=2)
-    r = diagnose([str(fit_file)], model="eha", holdout=[str(held_file)], max_effects=1)
+    tmp = tmp_path_factory.mktemp("eha_synthetic")
+    jobs = []
+    for effect in SYNTHETIC_EFFECTS:
+        fit_file, held_file = tmp / f"{effect}_fit.csv", tmp / f"{effect}_held.csv"
+        synth.make_run(fit_file, effect, 6000.0, 2000.0, seed=1)
+        synth.make_run(held_file, effect, 9500.0, 5000.0, seed=2)
+        jobs.append(([str(fit_file)], "eha", [str(held_file)]))
+    return dict(zip(SYNTHETIC_EFFECTS, map_in_workers(functools.partial(diagnose, max_effects=1), jobs)))
+
+
+@pytest.mark.parametrize("effect", ["none", "load_circuit_leakage", "load_circuit_air", "spool_deadband"])
+def test_synthetic_hidden_effect_is_found(effect, synthetic_diagnoses):
+    """The diagnosis names the hidden effect (or "none" when there is none)."""
+    r = synthetic_diagnoses[effect]
     assert r["cause"] == effect
     if effect != "none":
         assert r["gain_pct"] >= 50.0      # measured 92 / 70 / 99 %
@@ -236,7 +261,7 @@ def test_load_estimate_takes_the_discovered_friction_out(tmp_path):
         assert plain[name] > load * 1.15, name      # the friction lumped into the load
 
 
-def test_discovery_finds_friction_rising_along_the_stroke(tmp_path):
+def test_discovery_finds_friction_rising_along_the_stroke(synthetic_diagnoses):
     """Outside the vocabulary: friction growing along the stroke (0 at the retracted end, 3 kN at mid-stroke;
     synth.py's ``position_friction``, -6000 N sgn(v) y/stroke), calibrated at 6 kN and held out at 9.5 kN. No
     named effect cuts the held-out cost by the 10 % margin, so the verdict is ``unexplained``, and discovery
@@ -249,10 +274,7 @@ def test_discovery_finds_friction_rising_along_the_stroke(tmp_path):
     19 % of the excess. The generator writes the hidden effect through the same extension row, so this checks
     the choice of equation, feature, sign and size among the library's terms, not a shape outside the library."""
     from sims.models.eha import synth
-    fit_file, held_file = tmp_path / "fit.csv", tmp_path / "held.csv"
-    synth.make_run(fit_file, "position_friction", 6000.0, 2000.0, seed=1)
-    synth.make_run(held_file, "position_friction", 9500.0, 5000.0, seed=2)
-    r = diagnose([str(fit_file)], model="eha", holdout=[str(held_file)], max_effects=1)
+    r = synthetic_diagnoses["position_friction"]
     assert r["cause"] == "unexplained"
     found = r["discovery"]["terms"]
     assert [site["site"] for site in found] == ["rod force balance"]
