@@ -7,6 +7,13 @@ diagnosis of each diagnosable model, and stored the outputs under ``tests/data/b
 
     python tests/behaviour_record.py record    # once, on the code before the change
     python tests/behaviour_record.py check     # after it: exit 0 only if every output is bitwise the same
+    python tests/behaviour_record.py add-cpu   # this CPU model's hashes of today's outputs, beside the record
+
+Bitwise identity holds per CPU model, and the CI machine's model varies from run to run, so ``add-cpu``
+keeps a second set of hashes per CPU model (``_other_cpus``: the outputs of the commit named in
+``_other_cpus_recorded``, which changes nothing in the primary record) for the test to compare on that
+model. ``record`` of a case (an intended change) drops that case's other-CPU hashes: they describe the
+old behaviour, and only the recording CPU can say what the new one is.
 
 ``tests/test_behaviour.py`` runs the same cases under pytest and compares with the stored outputs. The
 SHA-256 of every column is kept in ``hashes.json``; ``check`` compares those (bitwise), the test compares
@@ -115,6 +122,14 @@ def _diagnosis(gen: list[str] | None, args: list[str], work: Path) -> dict:
     return json.loads(r.stdout)
 
 
+def _commit() -> str:
+    """The checkout's commit, with '+changes' when the working tree differs from it."""
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT, capture_output=True,
+                           text=True).stdout.strip()
+    return head + ("+changes" if dirty else "")
+
+
 def cases():
     """(kind, name, producer) for every recorded output; the producer takes a scratch folder."""
     for name, samples in CAMPAIGNS.items():
@@ -178,8 +193,20 @@ def main(argv: list[str]) -> int:
             hashes = {"json": diagnosis_hash(value)}
         else:
             hashes = column_hashes(value)
-        if mode == "record":
+        if mode == "add-cpu":
+            cpu = llvm.get_host_cpu_name()
+            if stored.get("_cpu_by_case", {}).get(key, stored.get("_recorded_on", {}).get("cpu")) == cpu:
+                print(f"{key}: recorded on this CPU model already (primary record)", flush=True)
+                continue
+            stored.setdefault("_other_cpus", {}).setdefault(key, {})[cpu] = hashes
+            stored.setdefault("_other_cpus_recorded", {}).setdefault(key, {})[cpu] = _commit()
+            (STORE / "hashes.json").write_text(json.dumps(stored, indent=1, sort_keys=True))
+            print(f"added {key} on {cpu} ({len(hashes)} hashes)", flush=True)
+        elif mode == "record":
             stored[key] = hashes
+            # the other CPU models' hashes describe the behaviour before this intended change
+            stored.get("_other_cpus", {}).pop(key, None)
+            stored.get("_other_cpus_recorded", {}).pop(key, None)
             # bitwise identity is a property of one CPU model: the test compares a case only on the CPU it was recorded on
             stored.setdefault("_cpu_by_case", {})[key] = llvm.get_host_cpu_name()
             if kind == "diagnosis":
@@ -194,9 +221,12 @@ def main(argv: list[str]) -> int:
             extra = sorted(set(hashes) - set(old or {}))
             status = "same" if not diff and not extra else f"CHANGED {diff[:6]} new {extra[:6]}"
             cpu = stored.get("_cpu_by_case", {}).get(key, stored.get("_recorded_on", {}).get("cpu"))
-            if status != "same" and cpu != llvm.get_host_cpu_name():
+            other = stored.get("_other_cpus", {}).get(key, {}).get(llvm.get_host_cpu_name())
+            if status != "same" and other is not None:
+                status = "same (this CPU model's hashes)" if other == hashes else "CHANGED (against this CPU model's hashes)"
+            if not status.startswith("same") and cpu != llvm.get_host_cpu_name() and other is None:
                 status += f" (recorded on a {cpu} CPU, this one is {llvm.get_host_cpu_name()}: not comparable bitwise)"
-            bad += status != "same"
+            bad += not status.startswith("same")
             print(f"{key}: {status}", flush=True)
     return 1 if bad else 0
 

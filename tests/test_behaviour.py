@@ -6,7 +6,9 @@ d56109b; the refactor left all of it bitwise the same), then re-recorded after i
 changes (the commit is in the file), by ``python tests/behaviour_record.py record``. Bitwise identity is a property of one
 CPU model (the compiled kernels use its vector instructions; LAPACK picks kernels by CPU), so on another
 CPU the comparison is skipped and says why (per case: ``_cpu_by_case`` names the CPU of a case re-recorded
-after an intended change, e.g. camless's move to the shared block loop in issue 13). The slowest cases (the rare-event campaign, a second
+after an intended change, e.g. camless's move to the shared block loop in issue 13), unless the case also has
+hashes of that CPU model (``_other_cpus``, ``python tests/behaviour_record.py add-cpu``: the outputs of the
+commit in ``_other_cpus_recorded``). The slowest cases (the rare-event campaign, a second
 diagnosis) are left to ``python tests/behaviour_record.py check``.
 """
 import json
@@ -28,21 +30,24 @@ CASES = [(kind, name, produce) for kind, name, produce in record.cases() if name
 
 # a case re-recorded later (after an intended change) may have been recorded on another CPU model
 CPU_BY_CASE = STORED.get("_cpu_by_case", {})
+# the same case's hashes on other CPU models (behaviour_record.py add-cpu), compared on those models
+OTHER_CPUS = STORED.get("_other_cpus", {})
 
 
 @pytest.mark.parametrize("kind,name,produce", CASES, ids=[f"{k}/{n}" for k, n, _ in CASES])
 def test_output_is_bitwise_what_it_was(kind, name, produce):
     key = f"{kind}/{name}"
     assert key in STORED, f"{key} was never recorded"
-    cpu = CPU_BY_CASE.get(key, RECORDED_CPU)
-    if llvm.get_host_cpu_name() != cpu:
-        pytest.skip(f"{key}: bitwise identity was recorded on a {cpu} CPU; this one is {llvm.get_host_cpu_name()}")
+    cpu, host = CPU_BY_CASE.get(key, RECORDED_CPU), llvm.get_host_cpu_name()
+    expected = STORED[key] if host == cpu else OTHER_CPUS.get(key, {}).get(host)
+    if expected is None:
+        pytest.skip(f"{key}: bitwise identity was recorded on a {cpu} CPU; this one is {host}")
     with tempfile.TemporaryDirectory() as tmp:
         value = produce(Path(tmp))
     if kind == "diagnosis":
-        assert record.diagnosis_hash(value) == STORED[key]["json"]
+        assert record.diagnosis_hash(value) == expected["json"]
         return
     hashes = record.column_hashes(value)
-    changed = sorted(c for c in STORED[key] if hashes.get(c) != STORED[key][c])
-    added = sorted(set(hashes) - set(STORED[key]))
+    changed = sorted(c for c in expected if hashes.get(c) != expected[c])
+    added = sorted(set(hashes) - set(expected))
     assert not changed and not added, f"{key}: changed columns {changed}, new columns {added}"
