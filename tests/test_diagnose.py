@@ -243,10 +243,15 @@ OOV_EXPECTED = {"backlash": lambda overrides: -0.5 * overrides["lever_backlash_m
 # takes down to the load pin's noise (held-out RMSE 5.02 N against its 5.08 N estimate: no error above the noise
 # for the gain check to measure, though the right term is found and pays 212 score points); 1.5 mm, inside the
 # generator's 0.5-2 mm range, leaves 5.31 N (measured, docs/diagnosis.md)
-OOV_SET = {"backlash": ("lever_backlash_m=0.0015",)}
+# a second position-dependent friction case, 5x below the generator's range (-2500 to -1500 N): a small effect is
+# found as reliably as a large one (by hand, seeds 65-68 drawn in the range and -800 N at seed 69 pass too)
+OOV_EFFECT = {"position_dependent_friction_300n": "position_dependent_friction"}  # case -> effect (default: itself)
+OOV_CASES = sorted([*OUT_OF_VOCABULARY, *OOV_EFFECT])
+OOV_SET = {"backlash": ("lever_backlash_m=0.0015",), "position_dependent_friction_300n": ("extra_rod_force_sgn_v_x_n=-300",)}
 OOV_CHANNEL = {"backlash": "force_n"}  # the channel whose held-out error above the noise is checked (default position_m)
 # one seed per case, fixed (the first three as they were when the cases were the sorted list's 61, 62, 63)
-OOV_SEEDS = {"position_dependent_friction": 61, "pressure_dependent_leakage": 62, "quadratic_damping": 63, "backlash": 64}
+OOV_SEEDS = {"position_dependent_friction": 61, "pressure_dependent_leakage": 62, "quadratic_damping": 63, "backlash": 64,
+             "position_dependent_friction_300n": 70}
 OOV_DURATION_S = 16.8
 
 
@@ -267,7 +272,7 @@ def _oov_hidden(effect: str, overrides: dict) -> float:
 # becomes `unexplained`.
 # A known failure runs only when asked (DIAGNOSE_OOV_ALL=1).
 OOV_KNOWN_FAILURES: dict = {}  # none since position-dependent friction is found (discover.TRIES_PER_STEP 2 -> 4)
-OOV_RUN = sorted(e for e in OUT_OF_VOCABULARY if e not in OOV_KNOWN_FAILURES or os.environ.get("DIAGNOSE_OOV_ALL"))
+OOV_RUN = [c for c in OOV_CASES if c not in OOV_KNOWN_FAILURES or os.environ.get("DIAGNOSE_OOV_ALL")]
 
 
 @pytest.fixture(scope="module")
@@ -277,37 +282,38 @@ def out_of_vocabulary_cases(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("oov")
     args = [sys.executable, "-m", "sims.diagnose.synth", "--duration", str(OOV_DURATION_S)]
     drawn = [e for e in OOV_RUN if e not in OOV_SET]
-    for effect in drawn:  # a case's seed is its own (OOV_SEEDS): the same case either way
-        args += ["--seed", str(OOV_SEEDS[effect]), "--effect", effect, "--out", str(tmp / effect)]
+    for case in drawn:  # a case's seed is its own (OOV_SEEDS): the same case either way
+        args += ["--seed", str(OOV_SEEDS[case]), "--effect", OOV_EFFECT.get(case, case), "--out", str(tmp / case)]
     if drawn:
         subprocess.run(args, check=True, capture_output=True)
-    for effect in sorted(set(OOV_RUN) & set(OOV_SET)):  # --set applies to every case of a call: one call each
-        sets = [a for v in OOV_SET[effect] for a in ("--set", v)]
+    for case in sorted(set(OOV_RUN) & set(OOV_SET)):  # --set applies to every case of a call: one call each
+        sets = [a for v in OOV_SET[case] for a in ("--set", v)]
         subprocess.run([sys.executable, "-m", "sims.diagnose.synth", "--duration", str(OOV_DURATION_S), "--seed",
-                        str(OOV_SEEDS[effect]), "--effect", effect, "--out", str(tmp / effect), *sets],
+                        str(OOV_SEEDS[case]), "--effect", OOV_EFFECT.get(case, case), "--out", str(tmp / case), *sets],
                        check=True, capture_output=True)
-    results = diagnose_in_workers([tmp / effect / "test.csv" for effect in OOV_RUN])  # discovery by default
-    return {effect: (json.loads((tmp / effect / "truth.json").read_text()), r) for effect, r in zip(OOV_RUN, results)}
+    results = diagnose_in_workers([tmp / case / "test.csv" for case in OOV_RUN])  # discovery by default
+    return {case: (json.loads((tmp / case / "truth.json").read_text()), r) for case, r in zip(OOV_RUN, results)}
 
 
-@pytest.mark.parametrize("effect", [
-    pytest.param(e, marks=pytest.mark.xfail(strict=True, reason=OOV_KNOWN_FAILURES[e]))
-    if e in OOV_KNOWN_FAILURES else e for e in sorted(OUT_OF_VOCABULARY)])
-def test_out_of_vocabulary_effect_is_discovered_in_its_equation(out_of_vocabulary_cases, effect):
+@pytest.mark.parametrize("case", [
+    pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=OOV_KNOWN_FAILURES[c]))
+    if c in OOV_KNOWN_FAILURES else c for c in OOV_CASES])
+def test_out_of_vocabulary_effect_is_discovered_in_its_equation(out_of_vocabulary_cases, case):
     """No named effect explains it (`unexplained`); discovery writes a term in the right equation, on the right
     state (feature), with the sign of the hidden effect and within 30 % of its size (OOV_EXPECTED: the size the
     truth implies), which removes at least half of the held-out error above the noise on the channel the effect
     shows on (OOV_CHANNEL: the position, the load pin for backlash); at most three terms in all."""
-    if effect not in out_of_vocabulary_cases:
+    if case not in out_of_vocabulary_cases:
         pytest.skip("a known failure, run with DIAGNOSE_OOV_ALL=1")
-    truth, r = out_of_vocabulary_cases[effect]
+    effect = OOV_EFFECT.get(case, case)
+    truth, r = out_of_vocabulary_cases[case]
     sites, features, sign, sized = OUT_OF_VOCABULARY[effect]
     channel = OOV_CHANNEL.get(effect, "position_m")
     d = r["discovery"]
     hidden = _oov_hidden(effect, truth["overrides"])
     lines = "\n".join(f"{t['site']}: {t['expression']}" for t in d["terms"]) + f"\ntrail {d['trail']}"
     h = d.get("heldout_channels", {}).get(channel, {})
-    print(f"\n{effect}: verdict {r['cause']}; truth {[(n, v) for n, v in truth['overrides'].items() if n not in r['baseline']['params']]}"
+    print(f"\n{case}: verdict {r['cause']}; truth {[(n, v) for n, v in truth['overrides'].items() if n not in r['baseline']['params']]}"
           f" (expected coefficient {hidden:.4g})\n{lines}\n"
           f"held-out {channel} RMSE {h.get('rmse_before', 0):.4g} -> {h.get('rmse_after', 0):.4g}, "
           f"excess removed {h.get('excess_removed', 0):.3f}; score {d['heldout_score']}")
