@@ -130,6 +130,19 @@ def _commit() -> str:
     return head + ("+changes" if dirty else "")
 
 
+def recorded_cpu(stored: dict, key: str) -> str | None:
+    """The CPU model of a case's primary record."""
+    return stored.get("_cpu_by_case", {}).get(key, stored.get("_recorded_on", {}).get("cpu"))
+
+
+def expected_hashes(stored: dict, key: str, cpu: str) -> dict | None:
+    """The hashes a case must reproduce bitwise on a CPU model: its primary record on the recording CPU, else
+    that model's added hashes (``add-cpu``); None where nothing was recorded on that model."""
+    if cpu == recorded_cpu(stored, key):
+        return stored.get(key)
+    return stored.get("_other_cpus", {}).get(key, {}).get(cpu)
+
+
 def cases():
     """(kind, name, producer) for every recorded output; the producer takes a scratch folder."""
     for name, samples in CAMPAIGNS.items():
@@ -195,7 +208,7 @@ def main(argv: list[str]) -> int:
             hashes = column_hashes(value)
         if mode == "add-cpu":
             cpu = llvm.get_host_cpu_name()
-            if stored.get("_cpu_by_case", {}).get(key, stored.get("_recorded_on", {}).get("cpu")) == cpu:
+            if recorded_cpu(stored, key) == cpu:
                 print(f"{key}: recorded on this CPU model already (primary record)", flush=True)
                 continue
             stored.setdefault("_other_cpus", {}).setdefault(key, {})[cpu] = hashes
@@ -216,17 +229,15 @@ def main(argv: list[str]) -> int:
             (STORE / "hashes.json").write_text(json.dumps(stored, indent=1, sort_keys=True))
             print(f"recorded {key} ({len(hashes)} hashes)", flush=True)
         else:
-            old = stored.get(key)
+            host = llvm.get_host_cpu_name()
+            expected = expected_hashes(stored, key, host)
+            old = expected if expected is not None else stored.get(key)
             diff = sorted(k for k in (old or {}) if old[k] != hashes.get(k)) if old else ["(not recorded)"]
             extra = sorted(set(hashes) - set(old or {}))
             status = "same" if not diff and not extra else f"CHANGED {diff[:6]} new {extra[:6]}"
-            cpu = stored.get("_cpu_by_case", {}).get(key, stored.get("_recorded_on", {}).get("cpu"))
-            other = stored.get("_other_cpus", {}).get(key, {}).get(llvm.get_host_cpu_name())
-            if status != "same" and other is not None:
-                status = "same (this CPU model's hashes)" if other == hashes else "CHANGED (against this CPU model's hashes)"
-            if not status.startswith("same") and cpu != llvm.get_host_cpu_name() and other is None:
-                status += f" (recorded on a {cpu} CPU, this one is {llvm.get_host_cpu_name()}: not comparable bitwise)"
-            bad += not status.startswith("same")
+            if status != "same" and expected is None:
+                status += f" (recorded on a {recorded_cpu(stored, key)} CPU, this one is {host}: not comparable bitwise)"
+            bad += status != "same"
             print(f"{key}: {status}", flush=True)
     return 1 if bad else 0
 

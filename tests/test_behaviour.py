@@ -23,25 +23,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import behaviour_record as record  # noqa: E402
 
 STORED = json.loads((record.STORE / "hashes.json").read_text())
-RECORDED_CPU = STORED["_recorded_on"]["cpu"]
 SLOW = {"rare_trip.yaml", "st_lp_leakage", "st_lp_step_reference", "eha_synth_leakage"}  # minutes each: record check only
 CASES = [(kind, name, produce) for kind, name, produce in record.cases() if name not in SLOW]
-
-
-# a case re-recorded later (after an intended change) may have been recorded on another CPU model
-CPU_BY_CASE = STORED.get("_cpu_by_case", {})
-# the same case's hashes on other CPU models (behaviour_record.py add-cpu), compared on those models
-OTHER_CPUS = STORED.get("_other_cpus", {})
 
 
 @pytest.mark.parametrize("kind,name,produce", CASES, ids=[f"{k}/{n}" for k, n, _ in CASES])
 def test_output_is_bitwise_what_it_was(kind, name, produce):
     key = f"{kind}/{name}"
     assert key in STORED, f"{key} was never recorded"
-    cpu, host = CPU_BY_CASE.get(key, RECORDED_CPU), llvm.get_host_cpu_name()
-    expected = STORED[key] if host == cpu else OTHER_CPUS.get(key, {}).get(host)
+    host = llvm.get_host_cpu_name()
+    expected = record.expected_hashes(STORED, key, host)  # the primary record, or this CPU model's hashes
     if expected is None:
-        pytest.skip(f"{key}: bitwise identity was recorded on a {cpu} CPU; this one is {host}")
+        pytest.skip(f"{key}: bitwise identity was recorded on a {record.recorded_cpu(STORED, key)} CPU; this one is {host}")
     with tempfile.TemporaryDirectory() as tmp:
         value = produce(Path(tmp))
     if kind == "diagnosis":
