@@ -64,10 +64,10 @@ def test_registered_and_faults_act(problem):
     over = {**problem.controller, **run_conditions(run, 2e4)}
     P = spec.table.build(3, {**over, "fault_contamination_friction_severity": np.array([0.0, 1.0, 0.0]),
                              "fault_leakage_severity": np.array([0.0, 0.0, 1.0])})
-    m, status, _c, tr, _st = run_kernel("eha", P, prof, D.DT_S, metric_settings(prof, model="eha"), (0, 1, 2), 10 * D.DT_S, 4)
+    m, status, _c, tr, _st = run_kernel("eha", P, prof, 2e-4, metric_settings(prof, model="eha"), (0, 1, 2), 2e-3, 4)
     assert (status == 0).all()
     # contamination friction (500 N at severity 1) raises the cap pressure on the extension ramp by F / A1
-    t = np.arange(tr.shape[2]) * D.DT_S * 10
+    t = np.arange(tr.shape[2]) * 2e-3
     ramp = np.interp(t, run.time_s, run.ramps(+1).astype(float)) > 0.5
     p1 = tr[:, spec.output_names.index("p1_pa")]
     expected = spec.table.by_name["contamination_friction_force_n"].default / spec.table.by_name["piston_area_a_m2"].default
@@ -232,11 +232,14 @@ def synthetic_diagnoses(tmp_path_factory):
 
 @pytest.mark.parametrize("effect", ["none", "load_circuit_leakage", "load_circuit_air", "spool_deadband"])
 def test_synthetic_hidden_effect_is_found(effect, synthetic_diagnoses):
-    """The diagnosis names the hidden effect (or "none" when there is none)."""
+    """The diagnosis names the hidden effect (or "none" when there is none), and a named effect survives its check
+    against discovery on the baseline (the guard: a named effect that explains the data is preferred to a
+    discovered term that explains it no better)."""
     r = synthetic_diagnoses[effect]
     assert r["cause"] == effect
     if effect != "none":
         assert r["gain_pct"] >= 50.0      # measured 92 / 70 / 99 %
+        assert r["named_check"]["effects"] == [effect] and not r["named_check"]["overruled"]
 
 
 def test_load_estimate_takes_the_discovered_friction_out(tmp_path):
@@ -263,16 +266,21 @@ def test_load_estimate_takes_the_discovered_friction_out(tmp_path):
 
 def test_discovery_finds_friction_rising_along_the_stroke(synthetic_diagnoses):
     """Outside the vocabulary: friction growing along the stroke (0 at the retracted end, 3 kN at mid-stroke;
-    synth.py's ``position_friction``, -6000 N sgn(v) y/stroke), calibrated at 6 kN and held out at 9.5 kN. No
-    named effect cuts the held-out cost by the 10 % margin, so the verdict is ``unexplained``, and discovery
-    (on by default after it) writes the term in the rod force balance, on sgn(v) y/stroke, against the motion.
+    synth.py's ``position_friction``, -6000 N sgn(v) y/stroke inside the elasto-plastic law), calibrated at 6 kN
+    and held out at 9.5 kN. The friction holds the rod at each start until the pressure has built, which a
+    transport delay imitates: ``transport_delay`` cuts the held-out J by 47 % and is adopted by the 10 % margin,
+    but the check against discovery on the baseline (forward_selection.run) finds the term that explains the
+    data better by the margin, so the verdict is ``unexplained`` with the term in the rod force balance, on
+    sgn(v) y/stroke, against the motion.
 
     Each run's load level is estimated from its own ramp pressures jointly with the term (data.run_conditions
     takes the term's force out of the ramp force), so the fit recovers the whole hidden coefficient: measured
-    (-5971 +- 39) N, the held-out J 6.76 -> 2.86 (57.6 %, 77 % of the cost above the noise of 1.67; position
-    RMSE 19 %, p1 64 %, p2 24 % lower), no second term kept. Before the joint estimate it found -2916 N and
-    19 % of the excess. The generator writes the hidden effect through the same extension row, so this checks
-    the choice of equation, feature, sign and size among the library's terms, not a shape outside the library."""
+    2026-12-24 (-5975 +- 34) N, the held-out J 13.37 -> 2.51 (81.2 %, 93 % of the cost above the noise of 1.67;
+    position RMSE 66 %, p1 70 %, p2 27 % lower), 64.5 % below the transport delay's J of 7.07, no second term
+    kept. With the regularised sgn(v) friction it replaced the verdict was ``unexplained`` too, but with 57.6 %
+    of the J, and at a quarter of its smoothing velocity ``transport_delay`` (docs/models/eha.md). The generator
+    writes the hidden effect through the same extension row, so this checks the choice of equation, feature,
+    sign and size among the library's terms, not a shape outside the library."""
     from sims.models.eha import synth
     r = synthetic_diagnoses["position_friction"]
     assert r["cause"] == "unexplained"
@@ -288,6 +296,9 @@ def test_discovery_finds_friction_rising_along_the_stroke(synthetic_diagnoses):
     assert held["excess_removed"] >= 0.5                               # of the cost above the noise; measured 0.77
     assert held["gain_pct_by_channel"]["position_rmse_m"] >= 10.0      # measured 19.0 %
     assert r["discovery"]["extension"]["parameters"] == {"ext_rod_force_sign_position_n": first["coefficient"]}
+    check = r["named_check"]                                            # the named effect the term overrules
+    assert check["effects"] == ["transport_delay"] and check["overruled"]
+    assert r["discovery"]["against_named"]["gain_pct"] >= 10.0          # the adoption margin; measured 64.5 %
 
 
 @pytest.mark.parametrize("argv,key", [(["--fit-runs", "eha_9_9"], "--fit-runs"), (["--max-effects", "-1"], "--max-effects"),
@@ -299,3 +310,33 @@ def test_calibration_tool_bad_input_is_one_line(tmp_path, capsys, argv, key):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and key in err[0]
     assert not out.exists()
+
+
+@pytest.mark.parametrize("case", ["position_friction", "stiction"])
+def test_rod_friction_has_no_numerical_knob(case):
+    """The rod seals' friction is the elasto-plastic law (no smoothing velocity): on the bench's ramps with the
+    discovery test's hidden friction (-6000 N sgn(v) y/stroke, inside the law) and with stiction (Fc 800 N,
+    Fs 1200 N), the law's one regularisation (the loading velocity eps) divided by 10, the diagnosis's fixed
+    step 2e-4 s against 5e-5 s, and the default tolerance against 100x tighter each move the position by
+    < 0.01 % of stroke (7.5 um) and the pressures by < 0.05 bar at every 1 ms sample (measured 2026-12-24: at most
+    0.39 um and 0.01 bar; at 2e-4 s the kernel is within 0.02 um of the Radau reference with stiction, by
+    ``sims simulate eha --solver reference``). The regularised sgn(v) it replaced moved the discovered coefficient by
+    4 % per halving of its smoothing velocity (docs/models/eha.md)."""
+    import sims
+    table = get_model("eha").table.by_name
+    stroke = table["cylinder_stroke_m"].default
+    eps = table["friction_loading_velocity_m_s"].default
+    overrides = ({"ext_rod_force_sign_position_n": -6000.0} if case == "position_friction"
+                 else {"friction_coulomb_n": 800.0, "friction_breakaway_n": 1200.0})
+
+    def run(dt_s=None, rtol=None, **extra):
+        r = sims.simulate("eha", "consecutive_ramps", overrides={**overrides, **extra}, dt_s=dt_s, rtol=rtol, atol=rtol,
+                          sample_rate_hz=1000.0)
+        assert r.metrics.status.iloc[0] == "ok"
+        tr = r.traces[0]
+        return tr.time_s.to_numpy(), tr.position_m.to_numpy(), tr.p1_true_pa.to_numpy(), tr.p2_true_pa.to_numpy()
+
+    _t, y, p1, p2 = run()
+    for other in (run(friction_loading_velocity_m_s=eps / 10.0), run(dt_s=2e-4), run(dt_s=5e-5), run(rtol=1e-8)):
+        assert np.max(np.abs(other[1] - y)) < 1e-4 * stroke
+        assert np.max(np.abs(other[2] - p1)) < 5e3 and np.max(np.abs(other[3] - p2)) < 5e3

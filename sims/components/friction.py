@@ -235,6 +235,21 @@ def elastoplastic_friction(
     return force, dforce_dz, dforce_dv, rate, drate_dz, drate_dv
 
 
+@jit
+def discovered_friction_levels(coulomb_n, breakaway_n, extra_n):
+    """(Fc, Fs) [N] with a discovery extension's friction term: both raised by -extra_n (extra_n < 0: more
+    friction, the sign convention of the other extra forces: + = along the motion), kept >= 0 and Fs >= Fc.
+
+    Why inside the friction law and not an extra force extra_n sgn(v): a sgn(v) needs a smoothing velocity
+    at v = 0, a numerical knob the discovered coefficient depended on (a case whose friction was sharper than
+    the model's smoothing got two spurious terms besides; docs/diagnosis.md); the elasto-plastic bristle
+    carries the level through v = 0 as it carries the packing's own friction. Exactly the physical levels
+    with extra_n = 0.
+    """
+    coulomb = max(coulomb_n - extra_n, 0.0)
+    return coulomb, max(breakaway_n - extra_n, coulomb)
+
+
 CONTAMINATION_BREAKAWAY_FACTOR_DEFAULT = 10.0  # assumed (see contaminated_friction_levels)
 CONTAMINATION_COULOMB_FACTOR_DEFAULT = 2.0     # assumed (see contaminated_friction_levels)
 

@@ -29,12 +29,13 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import lfilter
 
+from ..core.solver import Solver
 from ..parameters import InputError
-from ..simulate import metric_settings, run_kernel
+from ..simulate import default_tolerances, metric_settings, run_kernel
 from .setup import Part
 
-FIT_EVERY = 50            # residual sample every 50 steps (10 ms at 0.2 ms)
-SCORE_EVERY = 5           # held-out scores at every 5th step (1 ms at 0.2 ms)
+FIT_SAMPLE_S = 0.01       # the fit's residuals every 10 ms
+SCORE_SAMPLE_S = 1e-3     # held-out scores every 1 ms (the bench's sample rate)
 ADOPT_MARGIN = 0.10       # an effect is adopted if it cuts the held-out cost J by >= 10 %
 NONE_RATIO = 2.5          # verdict "none" when the baseline's held-out J is within 2.5 x the noise alone (see select())
 SCAN_FULL_FITS = 8        # named candidates fully fitted per round (the best by the scan)
@@ -89,17 +90,21 @@ def rmse(a, b) -> float:
 
 
 class Problem:
-    """Runs, their conditions and batched simulation of parameter sets on them, at the setup's fixed step.
+    """Runs, their conditions and batched simulation of parameter sets on them.
 
     ``estimated``: parameter overrides estimated from the fitted data (``setup.estimate``).
     ``condition_windows``: run -> (t0, t1) over which the run's conditions are estimated; a run split in
     time into a fitted and a held-out part estimates them on the fitted part only.
+    ``dt_s``: a fixed step (``sims diagnose --dt``, comparisons); None (the default) integrates under the
+    kernel's error control at the model's default tolerances, as a campaign does: a fixed step does not
+    resolve a rod that sticks (docs/core.md, Accuracy).
     """
 
-    def __init__(self, spec, runs: list, estimated: dict, condition_windows: dict | None = None):
+    def __init__(self, spec, runs: list, estimated: dict, condition_windows: dict | None = None, dt_s: float | None = None):
         self.spec = spec
         self.setup = spec.diagnosis
-        self.dt_s = self.setup.fixed_dt_s
+        self.dt_s = dt_s if dt_s is not None else self.setup.fixed_dt_s
+        self.solver = Solver(fixed_dt_s=self.dt_s) if self.dt_s is not None else Solver(*default_tolerances(spec))
         self.channels = self.setup.channels          # measured column -> model output
         self.scales = self.setup.channel_scales      # measured column -> residual unit
         self.runs = {r.key: r for r in runs}
@@ -119,18 +124,18 @@ class Problem:
         over = {**self.controller, **self.conditions(run, values), **values}
         return self.spec.table.build(1, over)[:, 0]
 
-    def simulate(self, run_name: str, sets: list[dict], every: int = FIT_EVERY) -> dict:
-        """Outputs of each parameter set on one run: {output: (n_sets, n_samples)} plus the sample times and status."""
+    def simulate(self, run_name: str, sets: list[dict], sample_s: float = FIT_SAMPLE_S) -> dict:
+        """Outputs of each parameter set on one run every ``sample_s``: {output: (n_sets, n_samples)} plus the
+        sample times and status."""
         run = self.runs[run_name]
         P = np.stack([self.base_column(run, s) for s in sets], axis=1)
         prof = run.profile()
         n = P.shape[1]
         block = 4 if n <= 4 else 8 if n <= 16 else 16
-        dt = self.dt_s
-        _m, status, _c, tr, _st = run_kernel(self.spec.name, np.ascontiguousarray(P), prof, dt,
-                                             metric_settings(prof, model=self.spec.name), tuple(range(n)), every * dt, block)
+        _m, status, _c, tr, _st = run_kernel(self.spec.name, np.ascontiguousarray(P), prof, self.solver,
+                                             metric_settings(prof, model=self.spec.name), tuple(range(n)), sample_s, block)
         self.n_sim += n
-        t = np.arange(tr.shape[2]) * dt * every
+        t = np.arange(tr.shape[2]) * sample_s
         out = {name: tr[:, i] for i, name in enumerate(self.spec.output_names)}
         out["time_s"] = t
         out["status"] = status
@@ -151,17 +156,17 @@ class Problem:
             out.append(float(np.mean(np.square(sds))))
         return float(np.mean(out))
 
-    def _per_run(self, parts, sets, every):
+    def _per_run(self, parts, sets, sample_s):
         sims = {}
         for part in parts:
             if part.key not in sims:
-                sim = self.simulate(part.key, sets, every)
+                sim = self.simulate(part.key, sets, sample_s)
                 sims[part.key] = (sim, self.measured(part.key, sim["time_s"]))
         return sims
 
     def residuals(self, parts: list[Part], sets: list[dict]) -> np.ndarray:
         """Scaled residuals (model - measured) / scale of each set, rows = sets (``setup.channel_scales``)."""
-        sims = self._per_run(parts, sets, FIT_EVERY)
+        sims = self._per_run(parts, sets, FIT_SAMPLE_S)
         rows = []
         for part in parts:
             sim, meas = sims[part.key]
@@ -176,8 +181,8 @@ class Problem:
         return np.concatenate(rows, axis=1)
 
     def scores(self, parts: list[Part], sets: list[dict]) -> list[dict]:
-        """Per set and part: each channel's RMSE and the scaled cost J at every SCORE_EVERY-th step."""
-        sims = self._per_run(parts, sets, SCORE_EVERY)
+        """Per set and part: each channel's RMSE and the scaled cost J every SCORE_SAMPLE_S."""
+        sims = self._per_run(parts, sets, SCORE_SAMPLE_S)
         out = [dict() for _ in sets]
         for part in parts:
             sim, meas = sims[part.key]
@@ -435,20 +440,20 @@ def discover_terms(problem: Problem, fit_parts, held_parts, d: dict, black_box: 
 def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], mode: str, dt_s: float | None = None,
         keep_traces: bool = True, log=None, max_effects: int = 3, discover: bool | None = None) -> dict:
     """The whole strategy on measured runs (read and split by the pipeline); returns a JSON-able dict (plus
-    ``_traces`` for the plots). ``dt_s`` is refused by the pipeline (the setup's fixed step); the traces are
+    ``_traces`` for the plots). ``dt_s``: a fixed step instead of error control (``Problem``); the traces are
     always kept (the figure needs them)."""
     if discover and not setup.discovery_sites:
         raise InputError(f"--discover: the {spec.name} diagnosis declares no discovery sites")
     t_start = time.perf_counter()
     log = log or (lambda *_a, **_k: None)
-    dt = setup.fixed_dt_s
+    dt = dt_s if dt_s is not None else setup.fixed_dt_s
     by_name = {r.key: r for r in runs}
     # a run that is both fitted and held out (split in time) estimates its conditions on its fitted part only
     held_keys = {p.key for p in held_parts}
     windows = {p.key: (0.0, p.t1_s) for p in fit_parts if p.key in held_keys}
     fit_windows = [p.mask(by_name[p.key].time_s) for p in fit_parts]
     controller = setup.estimate([by_name[p.key] for p in fit_parts], fit_windows) if setup.estimate else {}
-    problem = Problem(spec, runs, controller, windows)
+    problem = Problem(spec, runs, controller, windows, dt_s)
     log(f"sims diagnose --model {spec.name}: {mode}")
 
     bb = fit_black_box_parts(by_name, fit_parts)
@@ -459,17 +464,44 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         f"{bb['heldout_position_rmse_m'] * 1e3:.3f} mm")
 
     d = select(problem, fit_parts, held_parts, max_effects, log=log)
-    base_v, ext_v = d["baseline"]["values"], d["extended"]["values"]
     found = None
-    if (discover or (discover is None and d["cause"] in setup.discover_after)) and setup.discovery_sites:
+    # A named verdict is checked against its rival, discovery on the baseline: an effect adopted by the 10 %
+    # margin may only stand in for something outside the vocabulary (a friction that grows along the stroke
+    # delays every start, and a transport delay takes half of its cost). Where the discovered terms explain the
+    # held-out data better than the named model by the adoption margin, the verdict is "unexplained" with those
+    # terms; otherwise the named effect stands (the issue's guard: a named effect that explains the data is
+    # preferred to a discovered term that explains it no better), and discovery runs on top of it only with
+    # --discover. --no-discover skips the check.
+    if d["cause"] not in ("none", "unexplained") and setup.discovery_sites and discover is not False:
+        named = d["extended"]["heldout"]["cost"]
+        base_cost = d["baseline"]["heldout"]["cost"]
+        removed = (base_cost - named) / (base_cost - d["noise_cost"]) if base_cost > d["noise_cost"] else 1.0
+        log(f"  {d['cause']} removes {100 * removed:.0f} % of the held-out cost above the noise: discovery on the baseline "
+            "as its rival")
+        on_baseline = {**d, "extended": {"effects": [], "values": d["baseline"]["values"], "sd": d["baseline"]["sd"],
+                                         "heldout": d["baseline"]["heldout"]}}
+        rival = discover_terms(problem, fit_parts, held_parts, on_baseline, bb, log=log)
+        overruled = bool(rival["terms"]) and rival["heldout"]["cost_after"] <= (1.0 - ADOPT_MARGIN) * named
+        d["named_check"] = {"effects": list(d["extended"]["effects"]), "heldout_cost": named, "excess_removed": removed,
+                            "discovered_on_baseline": [t["expression"] for t in rival["terms"]],
+                            "discovered_on_baseline_heldout_cost": rival["heldout"]["cost_after"], "overruled": overruled}
+        rival["against_named"] = {"effects": list(d["extended"]["effects"]), "heldout_cost": named,
+                                  "gain_pct": 100.0 * (1.0 - rival["heldout"]["cost_after"] / named)}
+        if overruled:
+            d = {**on_baseline, "cause": "unexplained", "gain_pct": 0.0, "position_gain_pct": 0.0, "named_check": d["named_check"]}
+            found = rival
+        elif discover:
+            found = discover_terms(problem, fit_parts, held_parts, d, bb, log=log)
+    if found is None and (discover or (discover is None and d["cause"] in setup.discover_after)) and setup.discovery_sites:
         found = discover_terms(problem, fit_parts, held_parts, d, bb, log=log)
+    base_v, ext_v = d["baseline"]["values"], d["extended"]["values"]
 
     # 3. residuals per segment of the held-out part, before and after
     position = setup.channels["position_m"]
     traces, seg_table = [], {}
     sets = [base_v, ext_v] + ([found["_fit"]["values"]] if found else [])
     for run in runs:
-        sim = problem.simulate(run.key, sets, every=1)
+        sim = problem.simulate(run.key, sets, SCORE_SAMPLE_S)
         t = sim["time_s"]
         meas = problem.measured(run.key, t)
         ybb = np.interp(t, run.time_s, black_box_response(run, bb["time_constant_s"], bb["delay_s"]))
@@ -504,7 +536,7 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
     by_segment = {which: {name: {"position_rmse_m": float(np.sqrt(r["position_sq"] / r["n"])),
                                  "position_mean_m": r["position_mean"] / r["n"],
                                  "p1_rmse_pa": float(np.sqrt(r["p1_sq"] / r["n"])), "p2_rmse_pa": float(np.sqrt(r["p2_sq"] / r["n"])),
-                                 "seconds": r["n"] * dt}
+                                 "seconds": r["n"] * SCORE_SAMPLE_S}
                           for name, r in tab.items()} for which, tab in seg_table.items()}
 
     pos_b = d["baseline"]["heldout"]["position_rmse_m"]
@@ -525,7 +557,11 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         "extended": _schema_model(d["extended"], " + ".join(d["extended"]["effects"]) or None,
                                   by_segment.get("extended", {})),
         "cause_meaning": setup.effect_meanings.get(d["cause"], {"none": "the baseline explains the held-out data within its noise"}.get(
-            d["cause"], "structure left that no candidate removes by the margin")),
+            d["cause"], (f"a discovered term explains the held-out data better than the best named effect "
+                         f"({' + '.join(d['named_check']['effects'])}, {100 * d['named_check']['excess_removed']:.0f} % of the "
+                         "cost above the noise removed) by the adoption margin")
+            if d.get("named_check", {}).get("overruled") else "structure left that no candidate removes by the margin")),
+        **({"named_check": d["named_check"]} if "named_check" in d else {}),
         "noise_cost": d["noise_cost"],
         "adopt_margin_pct": 100.0 * ADOPT_MARGIN,
         "rounds": d["rounds"],
@@ -535,7 +571,9 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         "position_vs_black_box_pct": 100.0 * (pos_e / bb["heldout_position_rmse_m"] - 1.0),
         "baseline_position_vs_black_box_pct": 100.0 * (pos_b / bb["heldout_position_rmse_m"] - 1.0),
         **({"discovery": {k: v for k, v in found.items() if not k.startswith("_")}} if found else {}),
-        "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": problem.n_sim, "dt_s": dt},
+        "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": problem.n_sim, "dt_s": dt,
+                   "solver": (f"fixed step {dt * 1e3:g} ms" if dt is not None else
+                              f"error control rtol {problem.solver.rtol:g}, atol {problem.solver.atol:g}")},
         "_traces": traces,
     }
 
@@ -588,6 +626,12 @@ def text(result: dict) -> str:
             L.append(f"     {r['effect']:21s} J {r['heldout_cost']:8.2f} ({r['gain_pct']:+6.1f} %)  position "
                      f"{r['heldout_position_rmse_m'] * mm:.3f} mm ({r['position_gain_pct']:+5.1f} %)  pressures "
                      f"{r['heldout_pressure_rmse_pa'] / 1e5:5.2f} bar  {ps}{'' if r['fitted'] else '  [scan only]'}")
+    check = result.get("named_check")
+    if check:
+        L.append(f"   checked against discovery on the baseline: {' + '.join(check['effects'])} J {check['heldout_cost']:.2f} "
+                 f"({100 * check['excess_removed']:.0f} % of the cost above the noise removed), discovered "
+                 f"[{'; '.join(check['discovered_on_baseline']) or 'no term'}] J {check['discovered_on_baseline_heldout_cost']:.2f}: "
+                 + ("the named effect is overruled" if check["overruled"] else "the named effect stands"))
     L.append(f"   verdict: {result['cause']} - {result['cause_meaning']}")
     if len(e["effects"]) > 1:
         L.append(f"   further adopted: {', '.join(e['effects'][1:])}")
@@ -618,10 +662,14 @@ def text(result: dict) -> str:
             L.append(f"   held out, against the best named model [{', '.join(disc['on_top_of']) or 'baseline'}]: J "
                      f"{hd['cost_before']:.2f} -> {hd['cost_after']:.2f} ({hd['gain_pct']:.1f} %, "
                      f"{100 * hd['excess_removed']:.0f} % of the cost above the noise); {ch}")
+            if "against_named" in disc:
+                an = disc["against_named"]
+                L.append(f"   against the best named effect [{' + '.join(an['effects'])}]: J {an['heldout_cost']:.2f} -> "
+                         f"{hd['cost_after']:.2f} ({an['gain_pct']:.1f} %)")
             L.append(f"   against the black box: position {disc['black_box']['position_vs_black_box_pct']:+.1f} %")
             L.append("   as a campaign extension: " + ", ".join(f"{k}: {v:.4g}" for k, v in disc["extension"]["parameters"].items()))
     tm = result["timing"]
-    L.append(f"   ({tm['seconds']:.0f} s, {tm['variant_simulations']} variant simulations at dt {tm['dt_s'] * 1e3:g} ms)")
+    L.append(f"   ({tm['seconds']:.0f} s, {tm['variant_simulations']} variant simulations, {tm['solver']})")
     return "\n".join(L)
 
 

@@ -124,22 +124,27 @@ ROD_FORCE_TERMS = ("ext_rod_force_sign_n", "ext_rod_force_sign_position_n", "ext
 
 def extra_rod_force(run: Run, terms: dict, sign: int, speed_m_s: float, mask: np.ndarray,
                     stroke_m: float = TABLE.by_name["cylinder_stroke_m"].default,
-                    stop_low_m: float = TABLE.by_name["stop_low_m"].default) -> np.ndarray:
+                    stop_low_m: float = TABLE.by_name["stop_low_m"].default, coulomb_n: float = 0.0) -> np.ndarray:
     """The extension rows' extra rod force [N] (+ in extension) at the ramp samples ``mask`` of one direction,
     as rhs.py writes it, from the measured position and offset-corrected pressures:
 
-        theta_1 sgn(v) + theta_2 sgn(v) y/stroke + theta_3 v|v| + theta_4 y/stroke + theta_5 (p1 - p2)
-        + theta_6 (y/stroke)^2 + theta_7 (1 - d)^2,  d = (y - y_stop) / (0.1 stroke) clipped to [0, 1]
+        -sgn(v) (max(Fc - e, 0) - Fc) + theta_3 v|v| + theta_4 y/stroke + theta_5 (p1 - p2)
+        + theta_6 (y/stroke)^2 + theta_7 (1 - d)^2,  d = (y - y_stop) / (0.1 stroke) clipped to [0, 1],
+        e = theta_1 + theta_2 y/stroke
 
-    with sgn(v) = ``sign`` (a steady ramp samples the rod moving in the ramp's direction, far above the sgn's
-    0.2 mm/s smoothing) and v|v| = sign speed^2 at the ramp's median speed (as the viscous friction is taken).
+    The first term is the friction the two sgn(v) rows add to the rod's Coulomb level Fc (``coulomb_n``) inside
+    the elasto-plastic law (sims.components.friction.discovered_friction_levels: the level stays >= 0), at
+    steady sliding (a steady ramp samples the rod moving in the ramp's direction, sgn(v) = ``sign``, at 6x the
+    Stribeck velocity: the level is Fc to within 3 % of Fs - Fc); v|v| = sign speed^2 at the ramp's median
+    speed (as the viscous friction is taken).
     """
     y = run.position_m[mask]
     frac = y / stroke_m
     dp = (run.p1_pa[mask] - run.p1_offset_pa) - (run.p2_pa[mask] - run.p2_offset_pa)
     near = np.clip(1.0 - (y - stop_low_m) / (0.1 * stroke_m), 0.0, 1.0)
     t = {n: float(terms.get(n, 0.0)) for n in ROD_FORCE_TERMS}
-    return (sign * (t["ext_rod_force_sign_n"] + t["ext_rod_force_sign_position_n"] * frac)
+    extra_level = np.maximum(coulomb_n - (t["ext_rod_force_sign_n"] + t["ext_rod_force_sign_position_n"] * frac), 0.0) - coulomb_n
+    return (-sign * extra_level
             + t["ext_rod_force_velocity_squared_n_s2_m2"] * sign * speed_m_s ** 2
             + t["ext_rod_force_position_n"] * frac + t["ext_rod_force_pressure_m2"] * dp
             + t["ext_rod_force_position_squared_n"] * frac ** 2 + t["ext_rod_force_near_stop_n"] * near ** 2)
@@ -147,7 +152,7 @@ def extra_rod_force(run: Run, terms: dict, sign: int, speed_m_s: float, mask: np
 
 def run_conditions(run: Run, viscous_n_s_m: float, window: np.ndarray | None = None,
                    rod_force_terms: dict | None = None, stroke_m: float = TABLE.by_name["cylinder_stroke_m"].default,
-                   stop_low_m: float = TABLE.by_name["stop_low_m"].default) -> dict:
+                   stop_low_m: float = TABLE.by_name["stop_low_m"].default, coulomb_n: float = 0.0) -> dict:
     """Parameter overrides this run fixes: offsets, accumulator pressure and load level (see module docstring).
 
     ``window``: mask of the samples the load level may be estimated from (default: the whole run).
@@ -158,7 +163,8 @@ def run_conditions(run: Run, viscous_n_s_m: float, window: np.ndarray | None = N
 
         F_load,s = median(s (F_p + F_extra)) - c |v|  [N],  F_p = (p1 - o1) A1 - (p2 - o2) A2
 
-    over the ramp's steady samples (c: viscous friction [N s/m], |v| the median ramp speed [m/s]). Without
+    over the ramp's steady samples (c: viscous friction [N s/m], |v| the median ramp speed [m/s]; ``coulomb_n``:
+    the rod's Coulomb level, which the sgn(v) terms raise or lower, ``extra_rod_force``). Without
     extension terms F_extra = 0 and this is the reader's estimate bit for bit; with them, a friction the
     term carries is not counted a second time in the load.
     """
@@ -175,7 +181,7 @@ def run_conditions(run: Run, viscous_n_s_m: float, window: np.ndarray | None = N
         speed = float(np.median(np.abs(v[m])))
         ramp_force = force[m]
         if terms:
-            ramp_force = ramp_force + extra_rod_force(run, terms, sign, speed, m, stroke_m, stop_low_m)
+            ramp_force = ramp_force + extra_rod_force(run, terms, sign, speed, m, stroke_m, stop_low_m, coulomb_n)
         out[name] = float(max(sign * np.median(ramp_force) - viscous_n_s_m * speed, 0.0))
     return out
 

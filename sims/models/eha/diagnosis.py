@@ -18,7 +18,6 @@ from ...diagnose.setup import DiagnosisSetup
 from ...parameters import InputError
 from .data import RAMP_SPEED_M_S, ROD_FORCE_TERMS, Run, controller_from_data, read_run, run_conditions
 
-DT_S = 2e-4               # the calibration's fixed step
 WARMUP_S = 0.5
 MOVE_THRESHOLD_M = 1e-5
 # measured column -> model output, and its residual unit: 0.05 mm of position weighs as much as 1 bar of pressure
@@ -75,17 +74,19 @@ ADDED_EFFECTS = ("load_circuit_air", "load_circuit_leakage")
 # is exact) and the pressure offsets are fitted per run as conditions.
 DISCOVERY_SITES = {
     "rod force balance": {
-        "equation": "m y'' = p1 A1 - p2 A2 - friction - load + stops + extra rod force",
+        "equation": "m y'' = p1 A1 - p2 A2 - friction - load + stops + extra rod force (the sgn(v) terms: friction levels "
+                    "inside the elasto-plastic law, Fc - e >= 0)",
         "reading": "rod force (+ in extension)",
         "terms": {
             "ext_rod_force_sign_n": {
                 "symbol": "sgn(v)", "unit": 200.0, "scan": (-5000.0, -1500.0, -500.0, 500.0, 1500.0),
                 "resembles": lambda c: ("coulomb_friction (a constant force against the motion)" if c < 0
-                                        else "a constant force along the motion (no vocabulary effect)")},
+                                        else "less friction than the named Coulomb level (no vocabulary effect)")},
             "ext_rod_force_sign_position_n": {
                 "symbol": "sgn(v) y/stroke", "unit": 200.0, "scan": (-8000.0, -3000.0, -1000.0, 1000.0, 3000.0),
                 "resembles": lambda c: ("friction rising along the stroke (position-dependent friction, not in the "
-                                        "vocabulary)" if c < 0 else "friction falling along the stroke (not in the vocabulary)")},
+                                        "vocabulary)" if c < 0 else "less friction along the stroke than the named Coulomb level "
+                                        "(not in the vocabulary)")},
             "ext_rod_force_velocity_squared_n_s2_m2": {
                 "symbol": "v|v|", "unit": 5e5, "scan": (-2e7, -5e6, -1e6, 1e6, 5e6),
                 "resembles": lambda c: ("quadratic damping (not in the vocabulary; nearest: viscous friction)" if c < 0
@@ -181,7 +182,8 @@ def conditions(run: Run, spec, values: dict, window: np.ndarray | None) -> dict:
     viscous = values.get("viscous_friction_n_s_m", table["viscous_friction_n_s_m"].default)
     terms = {n: values[n] for n in ROD_FORCE_TERMS if values.get(n, 0.0) != 0.0}
     return run_conditions(run, viscous, window, terms, values.get("cylinder_stroke_m", table["cylinder_stroke_m"].default),
-                          values.get("stop_low_m", table["stop_low_m"].default))
+                          values.get("stop_low_m", table["stop_low_m"].default),
+                          values.get("friction_coulomb_n", table["friction_coulomb_n"].default))
 
 
 def synthesise(argv) -> int:
@@ -202,7 +204,6 @@ SETUP = DiagnosisSetup(
     channel_scales=CHANNEL_SCALES,
     effect_meanings=WHAT,
     takes_holdout=True,
-    fixed_dt_s=DT_S,
     estimate=estimate_controller,
     conditions=conditions,
     segments=segments,

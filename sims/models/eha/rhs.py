@@ -9,7 +9,12 @@ State, SI units, gauge pressures:
  3    position_m           m      rod position, 0 = retracted, + = extension
  4    velocity_m_s         m/s
  5    load_force_n         N      force of the load circuit on the rod, + opposes extension
+ 6    rod_bristle_m        m      rod seals' bristle deflection (elasto-plastic friction's stick state)
 ====  ===================  =====  ===========================================================
+
+The rod seals' friction is the elasto-plastic law of sims.components.friction (Dupont et al. 2002; the
+rod of st_lp uses the same law, docs/friction.md): a part whose friction level is 0 (the baseline, which
+carries the rod's losses as viscous friction) has no bristle, and its z stays 0.
 
 The circuit: the pump moves D n / (2 pi) from line B to line A (n > 0 extends), slips
 ``pump_internal_leakage`` (p1 - p2) back and leaks ``pump_external_leakage`` p of each line
@@ -42,7 +47,7 @@ from ...components._jit import jit
 from ...core.stepping import all_finite
 from ...components.chamber import cavitation_floor_rate, chamber_pressure_rate
 from ...components.cylinder import chamber_volumes, end_stop_force, pressure_force
-from ...components.friction import friction_force
+from ...components.friction import discovered_friction_levels, elastoplastic_friction
 from ...components.ih_converter import first_order_lag_rate
 from ...components.orifice import orifice_flow
 from ...components.smooth import clip, smooth_sign
@@ -53,12 +58,12 @@ TABLE = model_table(__package__)  # parameters.csv beside this file
 FAULT_FAMILIES = TABLE.fault_families
 IX = TABLE.index
 N_PARAMS = len(TABLE)
-STATE_NAMES = ("motor_speed_rad_s", "p1_pa", "p2_pa", "position_m", "velocity_m_s", "load_force_n")
+STATE_NAMES = ("motor_speed_rad_s", "p1_pa", "p2_pa", "position_m", "velocity_m_s", "load_force_n", "rod_bristle_m")
 N_STATES = len(STATE_NAMES)
 ATMOSPHERE_PA = 1.01325e5  # absolute pressure of the load circuit's gas when unloaded (gauge 0)
 
 DERIVED_NAMES = (
-    "inv_motor_tau", "pump_flow_per_rad", "inv_mass", "inv_stribeck", "inv_smoothing", "inv_pilot",
+    "inv_motor_tau", "pump_flow_per_rad", "inv_mass", "inv_stribeck", "inv_loading_v", "inv_pilot",
 ) + inverse_ramp_names(FAULT_FAMILIES)
 N_DERIVED = len(DERIVED_NAMES)
 DX = row_index("derived", DERIVED_NAMES)  # derived rows by name: DX.inv_mass, ...
@@ -81,7 +86,7 @@ def derive(blk, lane, stride):
     blk[base + DX.pump_flow_per_rad * stride] = p(IX.pump_displacement_m3_rev) / (2.0 * math.pi)
     blk[base + DX.inv_mass * stride] = 1.0 / p(IX.moving_mass_kg)
     blk[base + DX.inv_stribeck * stride] = 1.0 / p(IX.friction_stribeck_velocity_m_s)
-    blk[base + DX.inv_smoothing * stride] = 1.0 / p(IX.friction_smoothing_velocity_m_s)
+    blk[base + DX.inv_loading_v * stride] = 1.0 / p(IX.friction_loading_velocity_m_s)
     blk[base + DX.inv_pilot * stride] = 3.0 / p(IX.makeup_pilot_pressure_pa)  # smooth_sign saturates at 3
     fill_inverse_ramps(blk, lane, stride, FR)
 
@@ -111,17 +116,18 @@ def motor_command(blk, lane, stride, t, command_ma, y):
 
 @jit
 def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
-    """Time derivatives of the 6 states and the part of their Jacobian the integrator uses.
+    """Time derivatives of the 7 states and the part of their Jacobian the integrator uses.
 
-    Returns (f, j, c): j[i] = d f[i] / d s[i] (<= 0); c = (df_p1/dv, df_p2/dv, df_v/dp1, df_v/dp2),
-    the (p1, p2, v) arrowhead block of sims.core.ros2. ``supply_factor`` and ``dump_open`` are unused.
+    Returns (f, j, c): j[i] = d f[i] / d s[i] (<= 0); c = (df_p1/dv, df_p2/dv, df_v/dp1, df_v/dp2, df_v/dz,
+    df_z/dv), the (p1, p2, z; v) arrowhead block of sims.core.ros2 (hub v). ``supply_factor`` and
+    ``dump_open`` are unused.
     """
     def p(i):
         return blk[i * stride + lane]
     def d(i):
         return blk[(N_PARAMS + i) * stride + lane]
 
-    n, p1, p2, y, v, f_load = s
+    n, p1, p2, y, v, f_load, z = s
     s_cf = level_at(blk, lane, stride, t, FR.contamination_friction)
     s_lk = level_at(blk, lane, stride, t, FR.leakage)
 
@@ -192,29 +198,38 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
         j_p2 -= stiff2 * abs(dq_x)
 
     # --- rod: m y'' = p1 A1 - p2 A2 - friction - load + stops ----------------------------------------------
+    # Seal friction: the elasto-plastic law (sims.components.friction.elastoplastic_friction) at the levels
+    # Fc, Fs (contamination adds contamination_friction_force_n to both), with the discovery extension's
+    # two sgn(v) terms as friction levels inside the law (discovered_friction_levels: theta_1 + theta_2 y/stroke
+    # < 0 is more friction against the motion), so that no sgn(v) needs a smoothing velocity.
+    stroke_frac = y / stroke
     coulomb = p(IX.friction_coulomb_n) + s_cf * p(IX.contamination_friction_force_n)
     breakaway = max(p(IX.friction_breakaway_n) + s_cf * p(IX.contamination_friction_force_n), coulomb)
-    fr, dfr = friction_force(v, coulomb, breakaway, d(DX.inv_stribeck), p(IX.viscous_friction_n_s_m), d(DX.inv_smoothing))
+    coulomb, breakaway = discovered_friction_levels(
+        coulomb, breakaway, p(IX.ext_rod_force_sign_n) + p(IX.ext_rod_force_sign_position_n) * stroke_frac)
+    fr, dfz, dfr, rate_z, drz, drv = elastoplastic_friction(
+        v, z, coulomb, breakaway, d(DX.inv_stribeck), p(IX.friction_presliding_displacement_m),
+        p(IX.friction_bristle_damping_ratio), p(IX.friction_elastic_fraction), d(DX.inv_loading_v),
+        p(IX.viscous_friction_n_s_m), p(IX.moving_mass_kg))
+    # A rod without a friction level (Fs = 0: the baseline) has no bristle: z stays 0 (its rate would be v,
+    # a state without a force that the error control would have to follow).
+    rubs = 1.0 if breakaway > 0.0 else 0.0
     stop, dstop = end_stop_force(y, v, p(IX.stop_low_m), stroke, p(IX.stop_stiffness_n_m), p(IX.stop_damping_n_s_m))
     inv_m = d(DX.inv_mass)
     f_v = (pressure_force(p1, p2, area_a, area_b) - fr - f_load + stop) * inv_m
     j_v = (dstop - dfr) * inv_m
     # discovery extensions (0 in the physical model): an extra rod force [N], + in extension,
-    # theta_1 sgn(v) + theta_2 sgn(v) y/stroke + theta_3 v|v| + theta_4 y/stroke + theta_5 (p1 - p2)
-    # + theta_6 (y/stroke)^2 + theta_7 (1 - d)^2 for d = (y - stop_low)/(0.1 stroke) < 1 (a force within 10 % of
-    # the stroke of the retracted stop, 0 beyond: a cushion or a seat), as st_lp's library
-    # (sgn smoothed as the friction's; theta_5 enters the (v, p1, p2) couplings of the Jacobian; the position
-    # terms' y-derivatives are left out of the W-method's Jacobian approximation, as theta_4's)
-    e_sign = p(IX.ext_rod_force_sign_n)
-    e_sign_y = p(IX.ext_rod_force_sign_position_n)
+    # theta_3 v|v| + theta_4 y/stroke + theta_5 (p1 - p2) + theta_6 (y/stroke)^2 + theta_7 (1 - d)^2 for
+    # d = (y - stop_low)/(0.1 stroke) < 1 (a force within 10 % of the stroke of the retracted stop, 0 beyond:
+    # a cushion or a seat), as st_lp's library (theta_1 sgn(v) and theta_2 sgn(v) y/stroke are in the friction
+    # above; theta_5 enters the (v, p1, p2) couplings of the Jacobian; the position terms' y-derivatives are
+    # left out of the W-method's Jacobian approximation, as theta_4's)
     e_v2 = p(IX.ext_rod_force_velocity_squared_n_s2_m2)
     e_y = p(IX.ext_rod_force_position_n)
     e_dp = p(IX.ext_rod_force_pressure_m2)
-    if (e_sign != 0.0) | (e_sign_y != 0.0) | (e_v2 != 0.0) | (e_y != 0.0) | (e_dp != 0.0):
-        sg, dsg = smooth_sign(v * d(DX.inv_smoothing))
-        frac = y / stroke
-        f_v += (sg * (e_sign + e_sign_y * frac) + e_v2 * v * abs(v) + e_y * frac + e_dp * (p1 - p2)) * inv_m
-        j_v += ((e_sign + e_sign_y * frac) * dsg * d(DX.inv_smoothing) + 2.0 * e_v2 * abs(v)) * inv_m
+    if (e_v2 != 0.0) | (e_y != 0.0) | (e_dp != 0.0):
+        f_v += (e_v2 * v * abs(v) + e_y * stroke_frac + e_dp * (p1 - p2)) * inv_m
+        j_v += 2.0 * e_v2 * abs(v) * inv_m
     e_y2 = p(IX.ext_rod_force_position_squared_n)
     e_stop = p(IX.ext_rod_force_near_stop_n)
     if (e_y2 != 0.0) | (e_stop != 0.0):
@@ -245,9 +260,9 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     f_f = k_load * (v - q_leak / area_l) - rate * over
     j_f = -k_load * dq_leak / (area_l * area_l) - (rate if (f_load > hi) | (f_load < lo) else 0.0)
 
-    f = (f_n, f_p1, f_p2, v, f_v, f_f)
-    j = (-inv_tau, min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0), j_f)
-    c = (-stiff1 * area_a, stiff2 * area_b, (area_a + e_dp) * inv_m, -(area_b + e_dp) * inv_m)
+    f = (f_n, f_p1, f_p2, v, f_v, f_f, rubs * rate_z)
+    j = (-inv_tau, min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0), j_f, rubs * min(drz, 0.0))
+    c = (-stiff1 * area_a, stiff2 * area_b, (area_a + e_dp) * inv_m, -(area_b + e_dp) * inv_m, -dfz * inv_m, rubs * drv)
     return f, j, c
 
 
@@ -256,7 +271,7 @@ def outputs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     """Measured and derived signals at one instant (OUTPUT_NAMES order)."""
     def p(i):
         return blk[i * stride + lane]
-    n, p1, p2, y, v, f_load = s
+    n, p1, p2, y, v, f_load, _z = s
     reference, u, _ue = motor_command(blk, lane, stride, t, command_ma, y)
     area_a = p(IX.piston_area_a_m2)
     area_b = p(IX.piston_area_b_m2)
@@ -273,7 +288,7 @@ def initial_state(blk, lane, stride, command_ma, supply_factor):
         return blk[i * stride + lane]
     y0 = clip(clip((command_ma - 4.0) * 0.0625, 0.0, 1.0) * p(IX.stroke_m), 0.0, p(IX.cylinder_stroke_m))
     pa = p(IX.accumulator_pressure_pa)
-    return (0.0, pa, pa, y0, 0.0, 0.0)
+    return (0.0, pa, pa, y0, 0.0, 0.0, 0.0)  # friction unloaded: the bristle at 0
 
 
 @jit
@@ -285,5 +300,9 @@ def numerically_sound(blk, lane, stride, s):
     if abs(s[1]) > 1e9 or abs(s[2]) > 1e9:
         ok = False
     if s[3] < p(IX.stop_low_m) - 0.01 or s[3] > p(IX.cylinder_stroke_m) + 0.01:
+        ok = False
+    # A bristle never deflects much beyond its presliding displacement (|z_ss| <= x_ps): far beyond is a
+    # numerical failure, not friction.
+    if abs(s[6]) > 100.0 * p(IX.friction_presliding_displacement_m):
         ok = False
     return ok

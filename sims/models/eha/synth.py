@@ -20,12 +20,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ...core.solver import Solver
 from ...simulate import metric_settings, run_kernel
 from .data import reference_profile
-from .diagnosis import DT_S
 from .rhs import TABLE
 
 SAMPLE_DT_S = 1e-3
+# The truth is integrated under error control 500x tighter than the diagnosis's default (eha: 5e-6): the data
+# must not share the diagnosis's integration error (and a fixed step does not resolve a rod that sticks).
+TRUTH_SOLVER = Solver(rtol=1e-8, atol=1e-8)
 DURATION_S = 31.0
 RAMP_SPEED_M_S = 0.0125
 POSITION_STEP_M = 2.5e-5          # the bench's position count
@@ -67,9 +70,8 @@ def make_run(out: Path, effect: str = "none", extend_load_n: float = 6000.0, ret
     prof = reference_profile("synthetic", t, ref)
     truth = {**TRUTH_BASELINE, **EFFECTS[effect], "load_extend_force_n": extend_load_n, "load_retract_force_n": retract_load_n}
     P = TABLE.build(1, truth)
-    every = int(round(SAMPLE_DT_S / DT_S))
-    _m, status, _c, tr, _st = run_kernel("eha", np.ascontiguousarray(P), prof, DT_S, metric_settings(prof, model="eha"), (0,),
-                                     every * DT_S, 4)
+    _m, status, _c, tr, _st = run_kernel("eha", np.ascontiguousarray(P), prof, TRUTH_SOLVER, metric_settings(prof, model="eha"),
+                                         (0,), SAMPLE_DT_S, 4)
     if status[0] != 0:
         raise RuntimeError("the truth simulation failed")
     from . import MODEL

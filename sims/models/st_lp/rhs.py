@@ -25,7 +25,7 @@ from ...components._jit import jit
 from ...core.stepping import all_finite
 from ...components.chamber import cavitation_floor_rate, chamber_pressure_rate, effective_bulk_modulus
 from ...components.cylinder import chamber_volumes, end_stop_force, piston_areas, pressure_force
-from ...components.friction import contaminated_friction_levels, elastoplastic_friction
+from ...components.friction import contaminated_friction_levels, discovered_friction_levels, elastoplastic_friction
 from ...components.ih_converter import first_order_lag_rate, ih_static_pressure
 from ...components.lever import backlash_driven_position, lever_reflected_mass, lever_reflected_weight
 from ...components.orifice import orifice_flow, orifice_flow_gain
@@ -168,21 +168,6 @@ def spool_friction(blk, lane, stride, t, vs, zs):
         vs, zs, coulomb, breakaway + s_ss * p(IX.spool_sticking_force_n), d(DX.inv_stribeck_v),
         p(IX.friction_presliding_displacement_spool_m), p(IX.friction_bristle_damping_ratio),
         p(IX.friction_elastic_fraction), d(DX.inv_loading_v), p(IX.spool_damping_n_s_m), p(IX.spool_mass_kg))
-
-
-@jit
-def discovered_friction_levels(coulomb_n, breakaway_n, extra_n):
-    """(Fc, Fs) [N] with a discovery extension's friction term: both raised by -extra_n (extra_n < 0: more
-    friction, the sign convention of the other extra forces: + = along the motion), kept >= 0 and Fs >= Fc.
-
-    Why inside the friction law and not an extra force extra_n sgn(v): a sgn(v) needs a smoothing velocity
-    at v = 0, a numerical knob the discovered coefficient depended on (a case whose friction was sharper than
-    the model's smoothing got two spurious terms besides; docs/diagnosis.md); the elasto-plastic bristle
-    carries the level through v = 0 as it carries the packing's own friction. Exactly the physical levels
-    with extra_n = 0.
-    """
-    coulomb = max(coulomb_n - extra_n, 0.0)
-    return coulomb, max(breakaway_n - extra_n, coulomb)
 
 
 @jit
