@@ -96,15 +96,17 @@ class Problem:
     ``condition_windows``: run -> (t0, t1) over which the run's conditions are estimated; a run split in
     time into a fitted and a held-out part estimates them on the fitted part only.
     ``dt_s``: a fixed step (``sims diagnose --dt``, comparisons); None (the default) integrates under the
-    kernel's error control at the model's default tolerances, as a campaign does: a fixed step does not
-    resolve a rod that sticks (docs/core.md, Accuracy).
+    kernel's error control at the model's default tolerances (``rtol``: rtol = atol instead), as a campaign
+    does: a fixed step does not resolve a rod that sticks (docs/core.md, Accuracy).
     """
 
-    def __init__(self, spec, runs: list, estimated: dict, condition_windows: dict | None = None, dt_s: float | None = None):
+    def __init__(self, spec, runs: list, estimated: dict, condition_windows: dict | None = None, dt_s: float | None = None,
+                 rtol: float | None = None):
         self.spec = spec
         self.setup = spec.diagnosis
         self.dt_s = dt_s if dt_s is not None else self.setup.fixed_dt_s
-        self.solver = Solver(fixed_dt_s=self.dt_s) if self.dt_s is not None else Solver(*default_tolerances(spec))
+        tolerances = default_tolerances(spec) if rtol is None else (rtol, rtol)
+        self.solver = Solver(fixed_dt_s=self.dt_s) if self.dt_s is not None else Solver(*tolerances)
         self.channels = self.setup.channels          # measured column -> model output
         self.scales = self.setup.channel_scales      # measured column -> residual unit
         self.runs = {r.key: r for r in runs}
@@ -437,6 +439,41 @@ def discover_terms(problem: Problem, fit_parts, held_parts, d: dict, black_box: 
     }
 
 
+def check_named(problem: Problem, fit_parts, held_parts, d: dict, black_box: dict, discover: bool | None = None,
+                log=print) -> tuple[dict, dict | None]:
+    """A named verdict checked against its rival, discovery on the baseline; returns (d, the discovery or None).
+
+    An effect adopted by the 10 % margin may only stand in for something outside the vocabulary (a friction
+    that grows along the stroke delays every start, and a transport delay takes half of its cost). Where the
+    discovered terms explain the held-out data better than the named model by the adoption margin, the verdict
+    is "unexplained" with those terms; otherwise the named effect stands (the issue's guard: a named effect that
+    explains the data is preferred to a discovered term that explains it no better), and discovery runs on top
+    of it only with ``discover`` True. ``discover`` False (--no-discover), a verdict "none" or "unexplained",
+    or a setup without discovery sites: d unchanged, no discovery. ``d["named_check"]`` records the check.
+    """
+    setup = problem.setup
+    if d["cause"] in ("none", "unexplained") or not setup.discovery_sites or discover is False:
+        return d, None
+    named = d["extended"]["heldout"]["cost"]
+    base_cost = d["baseline"]["heldout"]["cost"]
+    removed = (base_cost - named) / (base_cost - d["noise_cost"]) if base_cost > d["noise_cost"] else 1.0
+    log(f"  {d['cause']} removes {100 * removed:.0f} % of the held-out cost above the noise: discovery on the baseline "
+        "as its rival")
+    on_baseline = {**d, "extended": {"effects": [], "values": d["baseline"]["values"], "sd": d["baseline"]["sd"],
+                                     "heldout": d["baseline"]["heldout"]}}
+    rival = discover_terms(problem, fit_parts, held_parts, on_baseline, black_box, log=log)
+    overruled = bool(rival["terms"]) and rival["heldout"]["cost_after"] <= (1.0 - ADOPT_MARGIN) * named
+    check = {"effects": list(d["extended"]["effects"]), "heldout_cost": named, "excess_removed": removed,
+             "discovered_on_baseline": [t["expression"] for t in rival["terms"]],
+             "discovered_on_baseline_heldout_cost": rival["heldout"]["cost_after"], "overruled": overruled}
+    rival["against_named"] = {"effects": list(d["extended"]["effects"]), "heldout_cost": named,
+                              "gain_pct": 100.0 * (1.0 - rival["heldout"]["cost_after"] / named)}
+    if overruled:
+        return {**on_baseline, "cause": "unexplained", "gain_pct": 0.0, "position_gain_pct": 0.0, "named_check": check}, rival
+    d = {**d, "named_check": check}
+    return d, (discover_terms(problem, fit_parts, held_parts, d, black_box, log=log) if discover else None)
+
+
 def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], mode: str, dt_s: float | None = None,
         keep_traces: bool = True, log=None, max_effects: int = 3, discover: bool | None = None) -> dict:
     """The whole strategy on measured runs (read and split by the pipeline); returns a JSON-able dict (plus
@@ -465,33 +502,7 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
 
     d = select(problem, fit_parts, held_parts, max_effects, log=log)
     found = None
-    # A named verdict is checked against its rival, discovery on the baseline: an effect adopted by the 10 %
-    # margin may only stand in for something outside the vocabulary (a friction that grows along the stroke
-    # delays every start, and a transport delay takes half of its cost). Where the discovered terms explain the
-    # held-out data better than the named model by the adoption margin, the verdict is "unexplained" with those
-    # terms; otherwise the named effect stands (the issue's guard: a named effect that explains the data is
-    # preferred to a discovered term that explains it no better), and discovery runs on top of it only with
-    # --discover. --no-discover skips the check.
-    if d["cause"] not in ("none", "unexplained") and setup.discovery_sites and discover is not False:
-        named = d["extended"]["heldout"]["cost"]
-        base_cost = d["baseline"]["heldout"]["cost"]
-        removed = (base_cost - named) / (base_cost - d["noise_cost"]) if base_cost > d["noise_cost"] else 1.0
-        log(f"  {d['cause']} removes {100 * removed:.0f} % of the held-out cost above the noise: discovery on the baseline "
-            "as its rival")
-        on_baseline = {**d, "extended": {"effects": [], "values": d["baseline"]["values"], "sd": d["baseline"]["sd"],
-                                         "heldout": d["baseline"]["heldout"]}}
-        rival = discover_terms(problem, fit_parts, held_parts, on_baseline, bb, log=log)
-        overruled = bool(rival["terms"]) and rival["heldout"]["cost_after"] <= (1.0 - ADOPT_MARGIN) * named
-        d["named_check"] = {"effects": list(d["extended"]["effects"]), "heldout_cost": named, "excess_removed": removed,
-                            "discovered_on_baseline": [t["expression"] for t in rival["terms"]],
-                            "discovered_on_baseline_heldout_cost": rival["heldout"]["cost_after"], "overruled": overruled}
-        rival["against_named"] = {"effects": list(d["extended"]["effects"]), "heldout_cost": named,
-                                  "gain_pct": 100.0 * (1.0 - rival["heldout"]["cost_after"] / named)}
-        if overruled:
-            d = {**on_baseline, "cause": "unexplained", "gain_pct": 0.0, "position_gain_pct": 0.0, "named_check": d["named_check"]}
-            found = rival
-        elif discover:
-            found = discover_terms(problem, fit_parts, held_parts, d, bb, log=log)
+    d, found = check_named(problem, fit_parts, held_parts, d, bb, discover, log)
     if found is None and (discover or (discover is None and d["cause"] in setup.discover_after)) and setup.discovery_sites:
         found = discover_terms(problem, fit_parts, held_parts, d, bb, log=log)
     base_v, ext_v = d["baseline"]["values"], d["extended"]["values"]

@@ -38,11 +38,12 @@ def whole_runs(names) -> list:
     return fs.whole_runs(names, spec().diagnosis.warmup_s)
 
 
-def load_problem(data_dir: str | Path, fit_runs=None) -> fs.Problem:
-    """The three shared runs; the controller is identified on ``fit_runs`` (default: all)."""
+def load_problem(data_dir: str | Path, fit_runs=None, rtol: float | None = None) -> fs.Problem:
+    """The three shared runs; the controller is identified on ``fit_runs`` (default: all); ``rtol``: the
+    integration's rtol = atol (default: the model's)."""
     runs = [read_run(Path(data_dir) / f"{n}.csv") for n in RUN_NAMES]
     chosen = [r for r in runs if fit_runs is None or r.name in fit_runs]
-    return fs.Problem(spec(), runs, controller_from_data(chosen))
+    return fs.Problem(spec(), runs, controller_from_data(chosen), rtol=rtol)
 
 
 def load_calibrated(path: str | Path = DEFAULT_OUT) -> dict:
@@ -56,7 +57,10 @@ def main(argv=None) -> int:
     ap.add_argument("--fit-runs", default=",".join(RUN_NAMES) + ",eha_1_4+eha_5_2",
                     help="comma-separated fit runs, each fitted in turn (a+b: fitted together); the others are held out")
     ap.add_argument("--max-effects", type=int, default=3)
-    ap.add_argument("--discover", action="store_true", help="then discovery on top of each fit (correction terms)")
+    ap.add_argument("--discover", action="store_true",
+                    help="then each named verdict checked against discovery on the baseline, as sims diagnose does, and "
+                         "discovery on top of each fit (correction terms)")
+    ap.add_argument("--rtol", type=float, default=None, help="rtol = atol of the integration (default: the model's, 5e-6)")
     ap.set_defaults(func=calibrate)
     from ..cli import run_cli  # bad input: one line naming the file or argument, exit 2 (as sims and fmea)
     return run_cli(ap, argv)
@@ -69,12 +73,14 @@ def calibrate(args) -> int:
             raise InputError(f"--fit-runs: {name!r} is not one of the shared runs ({', '.join(RUN_NAMES)})")
     if args.max_effects < 0:
         raise InputError(f"--max-effects: must be >= 0, got {args.max_effects}")
+    if args.rtol is not None and not (1e-12 <= args.rtol < 0.1):
+        raise InputError(f"--rtol: must be in [1e-12, 0.1), got {args.rtol:g}")
     t0 = time.time()
     out = {"conditions": {}, "black_box": {}, "diagnoses": {}}
     n_sim = 0
     for fit_run in args.fit_runs.split(","):
         fit_runs = fit_run.split("+")
-        problem = load_problem(args.data_dir, fit_runs)
+        problem = load_problem(args.data_dir, fit_runs, args.rtol)
         out["conditions"] = {n: run_conditions(r, 0.0) for n, r in problem.runs.items()}
         fit_parts = whole_runs(fit_runs)
         held_parts = whole_runs([n for n in problem.runs if n not in fit_runs])
@@ -87,8 +93,14 @@ def calibrate(args) -> int:
         d = fs.select(problem, fit_parts, held_parts, args.max_effects)
         d["controller"] = problem.controller
         if args.discover:
-            found = fs.discover_terms(problem, fit_parts, held_parts, d, {"heldout_position_rmse_m": float(
-                sum(bb["heldout_rmse_m"].values()) / len(bb["heldout_rmse_m"]))})
+            bar = {"heldout_position_rmse_m": float(sum(bb["heldout_rmse_m"].values()) / len(bb["heldout_rmse_m"]))}
+            d, found = fs.check_named(problem, fit_parts, held_parts, d, bar, discover=True)
+            if found is None:  # no named verdict to check: discovery on top of the selection
+                found = fs.discover_terms(problem, fit_parts, held_parts, d, bar)
+            if "named_check" in d:
+                c = d["named_check"]
+                print(f"  {' + '.join(c['effects'])} checked against discovery on the baseline: J {c['heldout_cost']:.2f} vs "
+                      f"{c['discovered_on_baseline_heldout_cost']:.2f}: " + ("overruled" if c["overruled"] else "stands"))
             found.pop("_fit")
             d["discovery"] = found
             h = found["heldout"]
