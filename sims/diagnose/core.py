@@ -83,8 +83,6 @@ def diagnose(paths: list[str], model: str | None = None, holdout: list[str] = ()
         takes = [m for m in diagnosable_models() if get_model(m).diagnosis.takes_holdout]
         raise InputError(f"--holdout: the {spec.name} diagnosis takes no held-out files (models that do: "
                          f"{', '.join(takes) or 'none'}); for {spec.name} repeat --data (the last file is held out)")
-    if dt_s is not None and setup.fixed_dt_s is not None:
-        raise InputError(f"--dt: the {spec.name} diagnosis runs at the model's {setup.fixed_dt_s * 1e3:g} ms step")
     files = []
     for path in paths + holdout:
         data = setup.read(path, spec)

@@ -104,7 +104,7 @@ class Problem:
                  rtol: float | None = None):
         self.spec = spec
         self.setup = spec.diagnosis
-        self.dt_s = dt_s if dt_s is not None else self.setup.fixed_dt_s
+        self.dt_s = dt_s
         tolerances = default_tolerances(spec) if rtol is None else (rtol, rtol)
         self.solver = Solver(fixed_dt_s=self.dt_s) if self.dt_s is not None else Solver(*tolerances)
         self.channels = self.setup.channels          # measured column -> model output
@@ -483,7 +483,7 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         raise InputError(f"--discover: the {spec.name} diagnosis declares no discovery sites")
     t_start = time.perf_counter()
     log = log or (lambda *_a, **_k: None)
-    dt = dt_s if dt_s is not None else setup.fixed_dt_s
+    dt = dt_s
     by_name = {r.key: r for r in runs}
     # a run that is both fitted and held out (split in time) estimates its conditions on its fitted part only
     held_keys = {p.key for p in held_parts}

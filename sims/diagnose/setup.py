@@ -39,7 +39,6 @@ class DiagnosisSetup:
     effect_meanings: dict = field(default_factory=dict)  # effect -> one line for the report
     takes_holdout: bool = False   # --holdout files (predicted, never fitted) are meaningful for this model
     default_for_unlabelled: bool = False  # the model a file is taken for when its sidecar names none
-    fixed_dt_s: float | None = None  # the model is calibrated at this fixed step only (--dt refused); None: --dt allowed
     estimate: Callable | None = None  # (files, fit parts) -> parameter overrides estimated from the fitted data
     conditions: Callable | None = None  # (file, spec, values, window mask) -> per-file overrides (run conditions)
     segments: Callable | None = None    # (file, ...) -> {segment name: sample mask}: where the error sits
