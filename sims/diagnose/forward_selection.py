@@ -13,7 +13,13 @@ For models calibrated on a few long runs with their own position loop (a referen
    remaining candidate is scanned (batched), the best SCAN_FULL_FITS are fitted with the baseline and all
    are scored on the held-out parts by the scaled cost J; the best is adopted if it lowers J by at least
    ADOPT_MARGIN. The verdict is the first adopted effect, ``none`` at the noise level, ``unexplained`` else.
-5. The gain: held-out position and pressure RMSE of baseline and extended model, next to the black box.
+5. A named verdict is checked against discovery on the baseline (``check_named``): where the discovered
+   correction terms explain the held-out data better than the named model by ADOPT_MARGIN, the verdict is
+   ``unexplained`` with those terms. After ``unexplained`` (or with --discover) discovery (``discover_terms``).
+6. The gain: held-out position and pressure RMSE of baseline and extended model, next to the black box.
+
+The simulations run under the kernel's error control at the model's default tolerance (``Problem``; a fixed
+step with --dt).
 
 Only the held-out part of a file that is split in time is kept out of the estimation: its run conditions
 and the estimated parameters come from the fitted part. A held-out *file*'s conditions are estimated from
@@ -501,7 +507,6 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         f"{bb['heldout_position_rmse_m'] * 1e3:.3f} mm")
 
     d = select(problem, fit_parts, held_parts, max_effects, log=log)
-    found = None
     d, found = check_named(problem, fit_parts, held_parts, d, bb, discover, log)
     if found is None and (discover or (discover is None and d["cause"] in setup.discover_after)) and setup.discovery_sites:
         found = discover_terms(problem, fit_parts, held_parts, d, bb, log=log)

@@ -212,7 +212,9 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
         p(IX.friction_bristle_damping_ratio), p(IX.friction_elastic_fraction), d(DX.inv_loading_v),
         p(IX.viscous_friction_n_s_m), p(IX.moving_mass_kg))
     # A rod without a friction level (Fs = 0: the baseline) has no bristle: z stays 0 (its rate would be v,
-    # a state without a force that the error control would have to follow).
+    # a state without a force that the error control would have to follow). There dz/dt = -z / (1 s), exactly 0
+    # from z = 0: it only keeps the state's Jacobian column nonzero, which the reference's finite-difference
+    # Jacobian needs (scipy's num_jac grows its step without bound on a column that is 0, until it overflows).
     rubs = 1.0 if breakaway > 0.0 else 0.0
     stop, dstop = end_stop_force(y, v, p(IX.stop_low_m), stroke, p(IX.stop_stiffness_n_m), p(IX.stop_damping_n_s_m))
     inv_m = d(DX.inv_mass)
@@ -260,8 +262,8 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     f_f = k_load * (v - q_leak / area_l) - rate * over
     j_f = -k_load * dq_leak / (area_l * area_l) - (rate if (f_load > hi) | (f_load < lo) else 0.0)
 
-    f = (f_n, f_p1, f_p2, v, f_v, f_f, rubs * rate_z)
-    j = (-inv_tau, min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0), j_f, rubs * min(drz, 0.0))
+    f = (f_n, f_p1, f_p2, v, f_v, f_f, rubs * rate_z - (1.0 - rubs) * z)
+    j = (-inv_tau, min(j_p1, 0.0), min(j_p2, 0.0), 0.0, min(j_v, 0.0), j_f, rubs * min(drz, 0.0) - (1.0 - rubs))
     c = (-stiff1 * area_a, stiff2 * area_b, (area_a + e_dp) * inv_m, -(area_b + e_dp) * inv_m, -dfz * inv_m, rubs * drv)
     return f, j, c
 
