@@ -277,8 +277,8 @@ def test_discovery_finds_friction_rising_along_the_stroke(synthetic_diagnoses):
 
     Each run's load level is estimated from its own ramp pressures jointly with the term (data.run_conditions
     takes the term's force out of the ramp force), so the fit recovers the whole hidden coefficient: measured
-    2026-12-24 (-5975 +- 34) N, the held-out J 13.37 -> 2.51 (81.2 %, 93 % of the cost above the noise of 1.67;
-    position RMSE 66 %, p1 70 %, p2 27 % lower), 64.5 % below the transport delay's J of 7.07, no second term
+    2026-12-24 (-5979 +- 33) N, the held-out J 13.37 -> 2.51 (81.2 %, 93 % of the cost above the noise of 1.67;
+    position RMSE 66 %, p1 70 %, p2 27 % lower), 64.5 % below the transport delay's J of 7.08, no second term
     kept. With the regularised sgn(v) friction it replaced the verdict was ``unexplained`` too, but with 57.6 %
     of the J, and at a quarter of its smoothing velocity ``transport_delay`` (docs/models/eha.md). The generator
     writes the hidden effect through the same extension row, so this checks the choice of equation, feature,
