@@ -35,9 +35,8 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import lfilter
 
-from ..core.solver import Solver
 from ..parameters import InputError
-from ..simulate import default_tolerances, metric_settings, run_kernel
+from ..simulate import make_solver, metric_settings, run_kernel
 from .setup import Part
 
 FIT_SAMPLE_S = 0.01       # the fit's residuals every 10 ms
@@ -110,9 +109,7 @@ class Problem:
                  rtol: float | None = None):
         self.spec = spec
         self.setup = spec.diagnosis
-        self.dt_s = dt_s
-        tolerances = default_tolerances(spec) if rtol is None else (rtol, rtol)
-        self.solver = Solver(fixed_dt_s=self.dt_s) if self.dt_s is not None else Solver(*tolerances)
+        self.solver = make_solver(spec, None, rtol=rtol, atol=rtol, dt_s=dt_s)
         self.channels = self.setup.channels          # measured column -> model output
         self.scales = self.setup.channel_scales      # measured column -> residual unit
         self.runs = {r.key: r for r in runs}
@@ -489,7 +486,6 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         raise InputError(f"--discover: the {spec.name} diagnosis declares no discovery sites")
     t_start = time.perf_counter()
     log = log or (lambda *_a, **_k: None)
-    dt = dt_s
     by_name = {r.key: r for r in runs}
     # a run that is both fitted and held out (split in time) estimates its conditions on its fitted part only
     held_keys = {p.key for p in held_parts}
@@ -587,8 +583,8 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         "position_vs_black_box_pct": 100.0 * (pos_e / bb["heldout_position_rmse_m"] - 1.0),
         "baseline_position_vs_black_box_pct": 100.0 * (pos_b / bb["heldout_position_rmse_m"] - 1.0),
         **({"discovery": {k: v for k, v in found.items() if not k.startswith("_")}} if found else {}),
-        "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": problem.n_sim, "dt_s": dt,
-                   "solver": (f"fixed step {dt * 1e3:g} ms" if dt is not None else
+        "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": problem.n_sim, "dt_s": dt_s,
+                   "solver": (f"fixed step {dt_s * 1e3:g} ms" if dt_s is not None else
                               f"error control rtol {problem.solver.rtol:g}, atol {problem.solver.atol:g}")},
         "_traces": traces,
     }

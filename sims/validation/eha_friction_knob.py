@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import multiprocessing
 import os
 import tempfile
@@ -65,18 +66,38 @@ def _one(case: tuple) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m sims.validation.eha_friction_knob", description=__doc__.splitlines()[0])
     ap.add_argument("--factors", type=float, nargs="+", default=[1.0, 0.1], help="multipliers of the loading velocity")
     ap.add_argument("--tolerances", type=float, nargs="*", default=[5e-7],
                     help="rtol = atol of the diagnosis, each at the default loading velocity")
     ap.add_argument("--json", type=Path)
-    args = ap.parse_args(argv)
+    ap.set_defaults(func=compare)
+    from ..cli import run_cli  # bad input: one line naming the argument, exit 2 (as sims and fmea)
+    return run_cli(ap, argv)
+
+
+def compare(args) -> int:
+    """Every case in a worker process; the table printed, the rows written to --json (atomically)."""
+    from ..io import atomic_write_text
+    from ..models import get_model
+    from ..parameters import InputError
+
+    row = get_model("eha").table.by_name[KNOB]
+    for f in args.factors:
+        if not (math.isfinite(f) and row.min <= row.default * f <= row.max):
+            raise InputError(f"--factors: {f:g} puts {KNOB} at {row.default * f:g} m/s, outside its range "
+                             f"[{row.min:g}, {row.max:g}]")
+    for t in args.tolerances:
+        if not (1e-12 <= t < 0.1):
+            raise InputError(f"--tolerances: must be in [1e-12, 0.1), got {t:g}")
+    if args.json is not None and not args.json.parent.is_dir():
+        raise InputError(f"--json: folder {args.json.parent} does not exist")
     cases = [(f, None) for f in args.factors] + [(1.0, t) for t in args.tolerances]
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(min(len(cases), os.cpu_count() or 1), mp_context=context) as pool:
         rows = list(pool.map(_one, cases))
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=1))
+        atomic_write_text(args.json, json.dumps(rows, indent=1))
     for r in rows:
         terms = ", ".join(f"{t['parameter']} = {t['coefficient']:.1f} +- {t['sd']:.2g}" for t in r["terms"]) or "-"
         gain = "-" if r["gain_pct"] is None else f"{r['gain_pct']:.1f} %"

@@ -235,9 +235,8 @@ def rhs(blk, lane, stride, t, command_ma, supply_factor, dump_open, s):
     e_y2 = p(IX.ext_rod_force_position_squared_n)
     e_stop = p(IX.ext_rod_force_near_stop_n)
     if (e_y2 != 0.0) | (e_stop != 0.0):
-        frac = y / stroke
         near = min(max(1.0 - (y - p(IX.stop_low_m)) / (0.1 * stroke), 0.0), 1.0)
-        f_v += (e_y2 * frac * frac + e_stop * near * near) * inv_m
+        f_v += (e_y2 * stroke_frac * stroke_frac + e_stop * near * near) * inv_m
 
     # --- load circuit: trapped-oil spring between the relief limits -------------------------------------
     # dF/dt = k(F) (v - q_leak / A_L): the chamber of the loading cylinder that the motion compresses,
