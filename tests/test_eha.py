@@ -342,3 +342,20 @@ def test_rod_friction_has_no_numerical_knob(case):
     for other in (run(friction_loading_velocity_m_s=eps / 10.0), run(dt_s=2e-4), run(dt_s=5e-5), run(rtol=1e-8)):
         assert np.max(np.abs(other[1] - y)) < 1e-4 * stroke
         assert np.max(np.abs(other[2] - p1)) < 5e3 and np.max(np.abs(other[3] - p2)) < 5e3
+
+
+def test_baseline_calibration_has_no_numerical_knob(data_dir):
+    """The light run's baseline calibration lands on the same minimum at rtol 5e-6 and 10x tighter.
+
+    Measured 2026-12-24: from the table's defaults alone the least-squares fit stopped at cost 8.277 at rtol 5e-6
+    (motor time constant 94 ms, bulk modulus 1.3e8 Pa) and at 8.164 at 5e-7 (85 ms, 9.3e7 Pa), although the cost
+    at either point is the same to 1e-5 at both tolerances: the solver, not the integration, chose. With the
+    multi-start of ``fit(starts=BASELINE_STARTS)`` both reach 8.163. The expectation is the agreement of the two
+    tolerances (a result may not depend on a numerical knob), and a cost below the single start's stall."""
+    parts = C.whole_runs(["eha_1_4"])
+    fits = [FS.fit(C.load_problem(data_dir, ["eha_1_4"], rtol), parts, [], starts=FS.BASELINE_STARTS) for rtol in (None, 5e-7)]
+    default, tight = fits
+    assert tight["cost"] == pytest.approx(default["cost"], rel=1e-3)
+    assert default["cost"] < 8.2  # the stall of the one start from the defaults: 8.277
+    for name in ("motor_time_constant_s", "load_stiffness_n_m", "viscous_friction_n_s_m"):
+        assert tight["values"][name] == pytest.approx(default["values"][name], rel=0.03), name

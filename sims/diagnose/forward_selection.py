@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.stats import qmc
 from scipy.signal import lfilter
 
 from ..parameters import InputError
@@ -45,6 +46,9 @@ ADOPT_MARGIN = 0.10       # an effect is adopted if it cuts the held-out cost J 
 NONE_RATIO = 2.5          # verdict "none" when the baseline's held-out J is within 2.5 x the noise alone (see select())
 SCAN_FULL_FITS = 8        # named candidates fully fitted per round (the best by the scan)
 DISCOVERY_FULL_FITS = 16  # discovery terms fully fitted per round: every term of a library up to this size
+RESTART_GAIN = 1e-3       # a fit is restarted from its result until a restart lowers its cost by less than this fraction
+MAX_RESTARTS = 3          # at most this many restarts (each at most max_nfev evaluations)
+BASELINE_STARTS = 5       # the baseline calibration from the table's defaults and 4 more points (fit(starts=...))
 
 
 def whole_runs(names, warmup_s: float) -> list[Part]:
@@ -216,8 +220,12 @@ def _values(knobs, x) -> dict:
     return {k[0]: (k[2] * float(np.exp(xi)) if k[1] == "log" else k[2] + k[3] * float(xi)) for k, xi in zip(knobs, x)}
 
 
-def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | None = None, max_nfev: int = 25) -> dict:
-    """Least-squares fit of the baseline (+ effects) on ``parts``; the Jacobian is one batched kernel call."""
+def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | None = None, max_nfev: int = 25,
+        starts: int = 1) -> dict:
+    """Least-squares fit of the baseline (+ effects) on ``parts``; the Jacobian is one batched kernel call.
+
+    ``starts`` > 1: also from starts - 1 more points of a Halton design over the middle half of each knob's
+    range (deterministic), keeping the lowest cost (``select`` fits the baseline so: BASELINE_STARTS)."""
     knobs = _knobs(problem, effects)
     lo = np.array([k[4] for k in knobs])
     hi = np.array([k[5] for k in knobs])
@@ -244,7 +252,45 @@ def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | N
         R = problem.residuals(parts, [_values(knobs, xx) for xx in X])
         return ((R[1:] - R[0][None, :]) / h[:, None]).T
 
-    sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", x_scale=1.0, ftol=1e-4, xtol=1e-4, max_nfev=max_nfev)
+    def solve(x_start):
+        return least_squares(fun, x_start, jac=jac, bounds=(lo, hi), method="trf", x_scale=1.0, ftol=1e-4, xtol=1e-4,
+                             max_nfev=max_nfev)
+
+    # Restarted from its own result until a restart no longer lowers the cost by RESTART_GAIN: the trust-region
+    # solver can stop on a flat stretch of a valley (ftol, xtol), and where it stops then moves with integration
+    # errors of 1e-6 (measured on the light run eha_1_4's loading-circuit leakage: stopped at cost 8.070 at rtol
+    # 5e-7, 7.945 at 5e-6; one restart from the first reaches 7.945 too; docs/models/eha.md).
+    def descend(x_start):
+        sol = solve(x_start)
+        nfev = int(sol.nfev)
+        restarts = 0
+        for _ in range(MAX_RESTARTS):
+            again = solve(sol.x)
+            nfev += int(again.nfev)
+            restarts += 1
+            lower = again.cost < sol.cost * (1.0 - RESTART_GAIN)
+            if again.cost < sol.cost:
+                sol = again
+            if not lower:
+                break
+        return sol, nfev, restarts
+
+    # Other starts: the baseline's cost on the light run eha_1_4 has two minima 1.4 % apart (motor time constant
+    # 94 against 85 ms, bulk modulus 1.3e8 against 9.3e7 Pa), both stationary for the solver, at any tolerance.
+    points = [x0]
+    if starts > 1:
+        design = qmc.Halton(d=len(x0), scramble=False).random(starts)[1:]  # row 0 of the unscrambled design is 0
+        mid, half = 0.5 * (lo + hi), 0.25 * (hi - lo)
+        points += [np.clip(mid + half * (2.0 * u - 1.0), lo + 1e-6, hi - 1e-6) for u in design]
+    sol, nfev, restarts = descend(points[0])
+    costs = [float(sol.cost)]
+    for x_start in points[1:]:
+        other, n_other, r_other = descend(x_start)
+        nfev += n_other
+        restarts += r_other
+        costs.append(float(other.cost))
+        if other.cost < sol.cost:
+            sol = other
     J = sol.jac
     dof = max(sol.fun.size - len(x0), 1)
     cov = np.linalg.pinv(J.T @ J) * float(np.sum(sol.fun ** 2) / dof)
@@ -255,7 +301,7 @@ def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | N
         sd[k[0]] = values[k[0]] * sdx if k[1] == "log" else abs(k[3]) * sdx
     at_bound = [k[0] for i, k in enumerate(knobs) if sol.x[i] <= lo[i] + 1e-3 or sol.x[i] >= hi[i] - 1e-3]
     return {"effects": list(effects), "values": values, "sd": sd, "cost": float(np.mean(sol.fun ** 2)),
-            "nfev": int(sol.nfev), "at_bound": at_bound}
+            "nfev": nfev, "restarts": restarts, "start_costs": [2.0 * c / sol.fun.size for c in costs], "at_bound": at_bound}
 
 
 def heldout(problem: Problem, parts: list[Part], sets: list[dict]) -> list[dict]:
@@ -300,7 +346,7 @@ def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_
     calibrated on one load level and scored on another leaves 1.9x the noise (the model's synthetic runs
     without a hidden effect), every real diagnosis of the shared bench runs more than 5x (docs/diagnose).
     """
-    base = fit(problem, fit_parts, [])
+    base = fit(problem, fit_parts, [], starts=BASELINE_STARTS)
     base_score = heldout(problem, held_parts, [base["values"]])[0]
     noise = problem.noise_cost(held_parts)
     log(f"  baseline: fit cost {base['cost']:.2f}, held-out position RMSE {base_score['position_rmse_m'] * 1e3:.3f} mm, "
