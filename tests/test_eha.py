@@ -304,7 +304,7 @@ def test_discovery_finds_friction_rising_along_the_stroke(synthetic_diagnoses):
 
 
 @pytest.mark.parametrize("argv,key", [(["--fit-runs", "eha_9_9"], "--fit-runs"), (["--max-effects", "-1"], "--max-effects"),
-                                      (["--data-dir", "/nonexistent"], "/nonexistent/eha_1_4.csv")])
+                                      (["--starts", "0"], "--starts"), (["--data-dir", "/nonexistent"], "/nonexistent/eha_1_4.csv")])
 def test_calibration_tool_bad_input_is_one_line(tmp_path, capsys, argv, key):
     """Bad arguments of the calibration tool: one line naming the argument or file, exit 2, no output written."""
     out = tmp_path / "out.json"
@@ -344,18 +344,19 @@ def test_rod_friction_has_no_numerical_knob(case):
         assert np.max(np.abs(other[2] - p1)) < 5e3 and np.max(np.abs(other[3] - p2)) < 5e3
 
 
-def test_baseline_calibration_has_no_numerical_knob(data_dir):
-    """The light run's baseline calibration lands on the same minimum at rtol 5e-6 and 10x tighter.
+def test_multistart_baseline_fit_is_free_of_the_tolerance(data_dir):
+    """The light run's baseline fitted from BASELINE_STARTS starts lands on the same minimum at rtol 5e-6 and 10x
+    tighter.
 
-    Measured 2026-12-24: from the table's defaults alone the least-squares fit stopped at cost 8.277 at rtol 5e-6
-    (motor time constant 94 ms, bulk modulus 1.3e8 Pa) and at 8.164 at 5e-7 (85 ms, 9.3e7 Pa), although the cost
-    at either point is the same to 1e-5 at both tolerances: the solver, not the integration, chose. With the
-    multi-start of ``fit(starts=BASELINE_STARTS)`` both reach 8.163. The expectation is the agreement of the two
-    tolerances (a result may not depend on a numerical knob), and a cost below the single start's stall."""
+    Measured 2026-12-24: from the table's defaults alone (the pipeline's one start) the least-squares fit stops at
+    cost 8.277 at rtol 5e-6 (motor time constant 94 ms, bulk modulus 1.3e8 Pa) and at 8.164 at 5e-7 (85 ms,
+    9.3e7 Pa), although the cost at either point is the same to 1e-5 at both tolerances: the solver's path, not
+    the integration, chooses. From 5 starts both reach 8.163. The expectation is the agreement of the two
+    tolerances (a result may not depend on a numerical knob) and a cost below the one start's stall."""
     parts = C.whole_runs(["eha_1_4"])
     fits = [FS.fit(C.load_problem(data_dir, ["eha_1_4"], rtol), parts, [], starts=FS.BASELINE_STARTS) for rtol in (None, 5e-7)]
     default, tight = fits
     assert tight["cost"] == pytest.approx(default["cost"], rel=1e-3)
-    assert default["cost"] < 8.2  # the stall of the one start from the defaults: 8.277
+    assert default["cost"] < 8.2  # the one start's stall at rtol 5e-6: 8.277
     for name in ("motor_time_constant_s", "load_stiffness_n_m", "viscous_friction_n_s_m"):
         assert tight["values"][name] == pytest.approx(default["values"][name], rel=0.03), name

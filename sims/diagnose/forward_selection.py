@@ -48,7 +48,7 @@ SCAN_FULL_FITS = 8        # named candidates fully fitted per round (the best by
 DISCOVERY_FULL_FITS = 16  # discovery terms fully fitted per round: every term of a library up to this size
 RESTART_GAIN = 1e-3       # a fit is restarted from its result until a restart lowers its cost by less than this fraction
 MAX_RESTARTS = 3          # at most this many restarts (each at most max_nfev evaluations)
-BASELINE_STARTS = 5       # the baseline calibration from the table's defaults and 4 more points (fit(starts=...))
+BASELINE_STARTS = 5       # starts of the robustness study (eha_calibration --starts 5; tests/test_eha.py)
 
 
 def whole_runs(names, warmup_s: float) -> list[Part]:
@@ -224,8 +224,10 @@ def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | N
         starts: int = 1) -> dict:
     """Least-squares fit of the baseline (+ effects) on ``parts``; the Jacobian is one batched kernel call.
 
-    ``starts`` > 1: also from starts - 1 more points of a Halton design over the middle half of each knob's
-    range (deterministic), keeping the lowest cost (``select`` fits the baseline so: BASELINE_STARTS)."""
+    ``starts`` > 1 (a robustness study: ``eha_calibration --starts``): also from starts - 1 more points of a
+    Halton design over the middle half of each knob's range (deterministic), each fit restarted from its own
+    result until a restart gains less than RESTART_GAIN, keeping the lowest cost. The pipeline fits from one
+    start (``select``'s ``baseline_starts`` = 1), what docs/models/eha.md measures the difference of."""
     knobs = _knobs(problem, effects)
     lo = np.array([k[4] for k in knobs])
     hi = np.array([k[5] for k in knobs])
@@ -256,15 +258,15 @@ def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | N
         return least_squares(fun, x_start, jac=jac, bounds=(lo, hi), method="trf", x_scale=1.0, ftol=1e-4, xtol=1e-4,
                              max_nfev=max_nfev)
 
-    # Restarted from its own result until a restart no longer lowers the cost by RESTART_GAIN: the trust-region
-    # solver can stop on a flat stretch of a valley (ftol, xtol), and where it stops then moves with integration
-    # errors of 1e-6 (measured on the light run eha_1_4's loading-circuit leakage: stopped at cost 8.070 at rtol
-    # 5e-7, 7.945 at 5e-6; one restart from the first reaches 7.945 too; docs/models/eha.md).
+    # With starts > 1 each start is restarted from its own result until a restart no longer lowers the cost by
+    # RESTART_GAIN: the trust-region solver can stop on a flat stretch of a valley (ftol, xtol), and where it stops
+    # then moves with integration errors of 1e-6 (measured on the light run eha_1_4's loading-circuit leakage:
+    # stopped at cost 8.070 at rtol 5e-7, 7.945 at 5e-6; one restart from the first reaches 7.945 too).
     def descend(x_start):
         sol = solve(x_start)
         nfev = int(sol.nfev)
         restarts = 0
-        for _ in range(MAX_RESTARTS):
+        for _ in range(MAX_RESTARTS if starts > 1 else 0):
             again = solve(sol.x)
             nfev += int(again.nfev)
             restarts += 1
@@ -276,7 +278,7 @@ def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | N
         return sol, nfev, restarts
 
     # Other starts: the baseline's cost on the light run eha_1_4 has two minima 1.4 % apart (motor time constant
-    # 94 against 85 ms, bulk modulus 1.3e8 against 9.3e7 Pa), both stationary for the solver, at any tolerance.
+    # 94 against 85 ms, bulk modulus 1.3e8 against 9.3e7 Pa), both stationary for the solver at either tolerance.
     points = [x0]
     if starts > 1:
         design = qmc.Halton(d=len(x0), scramble=False).random(starts)[1:]  # row 0 of the unscrambled design is 0
@@ -334,7 +336,8 @@ def _scan_start(problem: Problem, parts, current: dict, effects: list[str]) -> d
     return best
 
 
-def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_effects: int = 3, log=print) -> dict:
+def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_effects: int = 3, log=print,
+           baseline_starts: int = 1) -> dict:
     """Calibrate the baseline on ``fit_parts``, then greedy forward selection of effects scored on ``held_parts``.
 
     Each round: every remaining candidate is scanned (batched), the best SCAN_FULL_FITS are fitted together
@@ -346,7 +349,7 @@ def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_
     calibrated on one load level and scored on another leaves 1.9x the noise (the model's synthetic runs
     without a hidden effect), every real diagnosis of the shared bench runs more than 5x (docs/diagnose).
     """
-    base = fit(problem, fit_parts, [], starts=BASELINE_STARTS)
+    base = fit(problem, fit_parts, [], starts=baseline_starts)
     base_score = heldout(problem, held_parts, [base["values"]])[0]
     noise = problem.noise_cost(held_parts)
     log(f"  baseline: fit cost {base['cost']:.2f}, held-out position RMSE {base_score['position_rmse_m'] * 1e3:.3f} mm, "

@@ -61,6 +61,9 @@ def main(argv=None) -> int:
                     help="then each named verdict checked against discovery on the baseline, as sims diagnose does, and "
                          "discovery on top of each fit (correction terms)")
     ap.add_argument("--rtol", type=float, default=None, help="rtol = atol of the integration (default: the model's, 5e-6)")
+    ap.add_argument("--starts", type=int, default=1,
+                    help="the baseline fitted from this many starts (the defaults, then a Halton design), each restarted "
+                         "until it gains < 0.1 %%; the lowest cost kept (a robustness study: docs/models/eha.md)")
     ap.set_defaults(func=calibrate)
     from ..cli import run_cli  # bad input: one line naming the file or argument, exit 2 (as sims and fmea)
     return run_cli(ap, argv)
@@ -73,6 +76,8 @@ def calibrate(args) -> int:
             raise InputError(f"--fit-runs: {name!r} is not one of the shared runs ({', '.join(RUN_NAMES)})")
     if args.max_effects < 0:
         raise InputError(f"--max-effects: must be >= 0, got {args.max_effects}")
+    if not 1 <= args.starts <= 64:
+        raise InputError(f"--starts: must be in 1 ... 64, got {args.starts}")
     if args.rtol is not None and not (1e-12 <= args.rtol < 0.1):
         raise InputError(f"--rtol: must be in [1e-12, 0.1), got {args.rtol:g}")
     t0 = time.time()
@@ -90,7 +95,7 @@ def calibrate(args) -> int:
         out["black_box"][fit_run] = bb
         print(f"fit on {fit_run}: black box T = {bb['time_constant_s'] * 1e3:.1f} ms, delay = {bb['delay_s'] * 1e3:.1f} ms, held out "
               + ", ".join(f"{n} {v * 1e3:.3f} mm" for n, v in bb["heldout_rmse_m"].items()))
-        d = fs.select(problem, fit_parts, held_parts, args.max_effects)
+        d = fs.select(problem, fit_parts, held_parts, args.max_effects, baseline_starts=args.starts)
         d["controller"] = problem.controller
         if args.discover:
             bar = {"heldout_position_rmse_m": float(sum(bb["heldout_rmse_m"].values()) / len(bb["heldout_rmse_m"]))}
