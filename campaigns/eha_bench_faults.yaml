@@ -1,7 +1,7 @@
 # Fault sweep of the EHA bench (ivliev123/Electro-Hydraulic-Actuator), with the model as calibrated on the
 # measured runs eha_1_4 + eha_5_2 by `python -m sims.validation.eha_calibration` (sims/models/eha/calibrated.json,
-# diagnosis "eha_1_4+eha_5_2": baseline + load_circuit_air, held-out RMSE 0.256 mm on eha_3_3; re-calibrated
-# 2026-12-24 under error control, with the elasto-plastic rod friction).
+# diagnosis "eha_1_4+eha_5_2": baseline + load_circuit_leakage, held-out RMSE 0.261 mm on eha_3_3; re-calibrated
+# 2026-12-24 under error control, with the elasto-plastic rod friction, from five starts).
 name: eha_bench_faults
 description: >
   electro-hydrostatic actuator bench at the medium load (6 kN opposing extension, 2 kN retraction),
@@ -13,15 +13,15 @@ parameters:
   controller_gain_cmd_m: 366100.0
   controller_retract_gain_ratio: 0.7588
   controller_saturation_cmd: 1256.0
-  motor_speed_per_cmd_rad_s: 0.1048
-  motor_time_constant_s: 0.1663
-  motor_droop_rad_s_pa: 8.01e-09
-  pump_internal_leakage_m3_s_pa: 1.316e-12
-  viscous_friction_n_s_m: 162600.0
-  load_stiffness_n_m: 7057000.0
-  bulk_modulus_pa: 197900000.0
-  makeup_conductance_m3_s_pa: 2.681e-11
-  load_gas_volume_m3: 4.999e-07
+  motor_speed_per_cmd_rad_s: 0.1074
+  motor_time_constant_s: 0.1731
+  motor_droop_rad_s_pa: 5.808e-09
+  pump_internal_leakage_m3_s_pa: 1.469e-12
+  viscous_friction_n_s_m: 162100.0
+  load_stiffness_n_m: 5397000.0
+  bulk_modulus_pa: 203600000.0
+  makeup_conductance_m3_s_pa: 2.662e-11
+  load_leakage_flow_gain: 7.625e-11
   load_extend_force_n: 6000.0
   load_retract_force_n: 2000.0
   accumulator_pressure_pa: 4.85e+5

@@ -29,16 +29,17 @@ MARGIN = 1.05  # test bound = measured figure x 1.05
 
 # Measured at commit (calibrated.json; docs/models/eha.md): held-out position RMSE [m] per fit run and held-out run.
 # Re-recorded 2026-12-24, when the calibration moved from a fixed 0.2 ms step to error control (rtol 5e-6) and the
-# rod seals to the elasto-plastic friction (the eha_5_2 fit then adopts stiction second).
+# rod seals to the elasto-plastic friction, then the same day to five starts (eha_calibration --starts 5: the baseline
+# from the defaults and a Halton design, each effect from every scan value; docs/models/eha.md).
 BASELINE_HELDOUT_M = {
-    "eha_3_3": {"eha_1_4": 0.216e-3, "eha_5_2": 0.669e-3},
-    "eha_5_2": {"eha_1_4": 0.389e-3, "eha_3_3": 0.332e-3},
-    "eha_1_4+eha_5_2": {"eha_3_3": 0.285e-3},
+    "eha_3_3": {"eha_1_4": 0.217e-3, "eha_5_2": 0.670e-3},
+    "eha_5_2": {"eha_1_4": 0.399e-3, "eha_3_3": 0.358e-3},
+    "eha_1_4+eha_5_2": {"eha_3_3": 0.288e-3},
 }
 # ... and of the extended model: (position [m], p1 [Pa], p2 [Pa]) RMSE.
 EXTENDED_HELDOUT = {
-    "eha_5_2": {"eha_1_4": (0.286e-3, 3.45e5, 4.20e5), "eha_3_3": (0.260e-3, 4.98e5, 4.63e5)},
-    "eha_1_4+eha_5_2": {"eha_3_3": (0.256e-3, 10.12e5, 4.46e5)},
+    "eha_5_2": {"eha_1_4": (0.278e-3, 3.49e5, 4.20e5), "eha_3_3": (0.256e-3, 5.05e5, 4.63e5)},
+    "eha_1_4+eha_5_2": {"eha_3_3": (0.261e-3, 10.79e5, 4.47e5)},
 }
 
 

@@ -221,23 +221,27 @@ def _values(knobs, x) -> dict:
 
 
 def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | None = None, max_nfev: int = 25,
-        starts: int = 1) -> dict:
+        starts: int = 1, other_starts: tuple = ()) -> dict:
     """Least-squares fit of the baseline (+ effects) on ``parts``; the Jacobian is one batched kernel call.
 
     ``starts`` > 1 (a robustness study: ``eha_calibration --starts``): also from starts - 1 more points of a
     Halton design over the middle half of each knob's range (deterministic), each fit restarted from its own
     result until a restart gains less than RESTART_GAIN, keeping the lowest cost. The pipeline fits from one
-    start (``select``'s ``baseline_starts`` = 1), what docs/models/eha.md measures the difference of."""
+    start (``select``'s ``baseline_starts`` = 1), what docs/models/eha.md measures the difference of.
+    ``other_starts``: more start points (parameter dicts, as ``start``), each descended the same way."""
     knobs = _knobs(problem, effects)
     lo = np.array([k[4] for k in knobs])
     hi = np.array([k[5] for k in knobs])
-    x0 = np.zeros(len(knobs))
-    for i, k in enumerate(knobs):
-        if start and k[0] in start:
-            x0[i] = np.log(start[k[0]] / k[2]) if k[1] == "log" else (start[k[0]] - k[2]) / k[3]
-        elif k[1] == "lin":  # a zero-gradient start at exactly "off" can stall
-            x0[i] = min(max(1.0, lo[i]), hi[i])
-    x0 = np.clip(x0, lo + 1e-6, hi - 1e-6)
+
+    def scaled(point):
+        x = np.zeros(len(knobs))
+        for i, k in enumerate(knobs):
+            if point and k[0] in point:
+                x[i] = np.log(point[k[0]] / k[2]) if k[1] == "log" else (point[k[0]] - k[2]) / k[3]
+            elif k[1] == "lin":  # a zero-gradient start at exactly "off" can stall
+                x[i] = min(max(1.0, lo[i]), hi[i])
+        return np.clip(x, lo + 1e-6, hi - 1e-6)
+    x0 = scaled(start)
     cache = {}
     step = 0.02
 
@@ -266,7 +270,7 @@ def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | N
         sol = solve(x_start)
         nfev = int(sol.nfev)
         restarts = 0
-        for _ in range(MAX_RESTARTS if starts > 1 else 0):
+        for _ in range(MAX_RESTARTS if starts > 1 or other_starts else 0):
             again = solve(sol.x)
             nfev += int(again.nfev)
             restarts += 1
@@ -284,6 +288,7 @@ def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | N
         design = qmc.Halton(d=len(x0), scramble=False).random(starts)[1:]  # row 0 of the unscrambled design is 0
         mid, half = 0.5 * (lo + hi), 0.25 * (hi - lo)
         points += [np.clip(mid + half * (2.0 * u - 1.0), lo + 1e-6, hi - 1e-6) for u in design]
+    points += [scaled(point) for point in other_starts]
     sol, nfev, restarts = descend(points[0])
     costs = [float(sol.cost)]
     for x_start in points[1:]:
@@ -356,7 +361,8 @@ def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_
         f"pressure {base_score['pressure_rmse_pa'] / 1e5:.2f} bar, J {base_score['cost']:.2f} (noise alone: {noise:.2f})")
     explained = base_score["cost"] <= NONE_RATIO * noise
     adopted, current, current_score, rounds = grow(problem, fit_parts, held_parts, list(problem.setup.candidates), [], base,
-                                                   base_score, 0 if explained else max_effects, log)
+                                                   base_score, 0 if explained else max_effects, log,
+                                                   effect_starts=baseline_starts > 1)
     return {"fit_parts": [p.label() for p in fit_parts], "heldout_parts": [p.label() for p in held_parts],
             "baseline": {"values": base["values"], "sd": base["sd"], "at_bound": base["at_bound"], "heldout": base_score},
             "extended": {"effects": adopted, "values": current["values"], "sd": current["sd"], "heldout": current_score},
@@ -367,11 +373,13 @@ def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_
 
 
 def grow(problem: Problem, fit_parts, held_parts, pool: list[str], adopted: list[str], current: dict, current_score: dict,
-         max_new: int, log=print, full_fits: int = SCAN_FULL_FITS) -> tuple:
+         max_new: int, log=print, full_fits: int = SCAN_FULL_FITS, effect_starts: bool = False) -> tuple:
     """Greedy forward selection from ``pool`` on top of ``adopted``: each round every remaining member is scanned
     (batched), the best ``full_fits`` (SCAN_FULL_FITS for the named effects) are fitted with the baseline and all
     adopted ones, all are scored on the held-out parts by the mean scaled cost J, and the best is adopted if it
     lowers J by >= ADOPT_MARGIN; at most ``max_new`` adopted. Only a fitted member can be adopted.
+    ``effect_starts`` (the robustness study's): each member fitted from every scan value of its parameters, not
+    only from the best one, and the lowest fitted cost kept.
     Returns (adopted, its fit, its held-out score, the rounds' rankings)."""
     adopted = list(adopted)
     n_start = len(adopted)
@@ -382,7 +390,10 @@ def grow(problem: Problem, fit_parts, held_parts, pool: list[str], adopted: list
             break
         scan = _scan_start(problem, fit_parts, current["values"], remaining)
         order = sorted(remaining, key=lambda e: scan[e][1])
-        tried = {e: fit(problem, fit_parts, adopted + [e], start=scan[e][0]) for e in order[:full_fits]}
+        tried = {e: fit(problem, fit_parts, adopted + [e], start=scan[e][0],
+                        other_starts=tuple({**current["values"], n: v} for n, (_u, _lo, _hi, values) in problem.candidates[e].items()
+                                           for v in values if v != scan[e][0].get(n)) if effect_starts else ())
+                 for e in order[:full_fits]}
         names = order
         sets = [tried[e]["values"] if e in tried else scan[e][0] for e in names]
         scores = heldout(problem, held_parts, sets)

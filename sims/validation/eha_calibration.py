@@ -7,8 +7,9 @@ discovery of correction terms on top of each (``forward_selection.discover_terms
 For each of the shared runs (and one pair) fitted in turn, the others held out: the black box (the bar),
 the calibrated baseline and the greedy forward selection of candidate effects of the shared pipeline
 (``sims.diagnose.forward_selection`` with the model's ``sims/models/eha/diagnosis.py``), written to
-calibrated.json (tests/test_eha.py re-simulates its parameter sets; the eha parameter table's defaults
-are the start of that fit).
+calibrated.json (tests/test_eha.py re-simulates its parameter sets). Every fit from ``--starts`` starts (5: the
+eha parameter table's defaults and a Halton design for the baseline, every scan value for an effect; the lowest
+fitted cost kept), because from one start the result was the optimiser's path (docs/models/eha.md).
 """
 from __future__ import annotations
 
@@ -61,9 +62,10 @@ def main(argv=None) -> int:
                     help="then each named verdict checked against discovery on the baseline, as sims diagnose does, and "
                          "discovery on top of each fit (correction terms)")
     ap.add_argument("--rtol", type=float, default=None, help="rtol = atol of the integration (default: the model's, 5e-6)")
-    ap.add_argument("--starts", type=int, default=1,
-                    help="the baseline fitted from this many starts (the defaults, then a Halton design), each restarted "
-                         "until it gains < 0.1 %%; the lowest cost kept (a robustness study: docs/models/eha.md)")
+    ap.add_argument("--starts", type=int, default=fs.BASELINE_STARTS,
+                    help="the baseline fitted from this many starts (the defaults, then a Halton design) and, above 1, each "
+                         "effect from every scan value, each start restarted until it gains < 0.1 %%, the lowest cost kept "
+                         "(default %(default)s; 1: the one start of sims diagnose; docs/models/eha.md)")
     ap.set_defaults(func=calibrate)
     from ..cli import run_cli  # bad input: one line naming the file or argument, exit 2 (as sims and fmea)
     return run_cli(ap, argv)
