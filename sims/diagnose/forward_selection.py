@@ -48,7 +48,7 @@ SCAN_FULL_FITS = 8        # named candidates fully fitted per round (the best by
 DISCOVERY_FULL_FITS = 16  # discovery terms fully fitted per round: every term of a library up to this size
 RESTART_GAIN = 1e-3       # a fit is restarted from its result until a restart lowers its cost by less than this fraction
 MAX_RESTARTS = 3          # at most this many restarts (each at most max_nfev evaluations)
-BASELINE_STARTS = 5       # starts of the robustness study (eha_calibration --starts 5; tests/test_eha.py)
+BASELINE_STARTS = 5       # eha_calibration's default --starts (tests/test_eha.py); sims diagnose fits from one
 
 
 def whole_runs(names, warmup_s: float) -> list[Part]:
@@ -224,10 +224,10 @@ def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | N
         starts: int = 1, other_starts: tuple = ()) -> dict:
     """Least-squares fit of the baseline (+ effects) on ``parts``; the Jacobian is one batched kernel call.
 
-    ``starts`` > 1 (a robustness study: ``eha_calibration --starts``): also from starts - 1 more points of a
+    ``starts`` > 1 (``eha_calibration``'s default, ``--starts 5``): also from starts - 1 more points of a
     Halton design over the middle half of each knob's range (deterministic), each fit restarted from its own
-    result until a restart gains less than RESTART_GAIN, keeping the lowest cost. The pipeline fits from one
-    start (``select``'s ``baseline_starts`` = 1), what docs/models/eha.md measures the difference of.
+    result until a restart gains less than RESTART_GAIN, keeping the lowest cost. ``sims diagnose`` fits from
+    one start (``select``'s ``baseline_starts`` = 1); docs/models/eha.md measures the difference.
     ``other_starts``: more start points (parameter dicts, as ``start``), each descended the same way."""
     knobs = _knobs(problem, effects)
     lo = np.array([k[4] for k in knobs])
@@ -378,7 +378,7 @@ def grow(problem: Problem, fit_parts, held_parts, pool: list[str], adopted: list
     (batched), the best ``full_fits`` (SCAN_FULL_FITS for the named effects) are fitted with the baseline and all
     adopted ones, all are scored on the held-out parts by the mean scaled cost J, and the best is adopted if it
     lowers J by >= ADOPT_MARGIN; at most ``max_new`` adopted. Only a fitted member can be adopted.
-    ``effect_starts`` (the robustness study's): each member fitted from every scan value of its parameters, not
+    ``effect_starts`` (``select`` with baseline_starts > 1: eha_calibration): each member fitted from every scan value of its parameters, not
     only from the best one, and the lowest fitted cost kept.
     Returns (adopted, its fit, its held-out score, the rounds' rankings)."""
     adopted = list(adopted)
