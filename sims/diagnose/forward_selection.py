@@ -262,7 +262,7 @@ def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | N
         return least_squares(fun, x_start, jac=jac, bounds=(lo, hi), method="trf", x_scale=1.0, ftol=1e-4, xtol=1e-4,
                              max_nfev=max_nfev)
 
-    # With starts > 1 each start is restarted from its own result until a restart no longer lowers the cost by
+    # With starts > 1 or other_starts each start is restarted from its own result until a restart no longer lowers the cost by
     # RESTART_GAIN: the trust-region solver can stop on a flat stretch of a valley (ftol, xtol), and where it stops
     # then moves with integration errors of 1e-6 (measured on the light run eha_1_4's loading-circuit leakage:
     # stopped at cost 8.070 at rtol 5e-7, 7.945 at 5e-6; one restart from the first reaches 7.945 too).
