@@ -367,7 +367,7 @@ def select(problem: Problem, fit_parts: list[Part], held_parts: list[Part], max_
             "baseline": {"values": base["values"], "sd": base["sd"], "at_bound": base["at_bound"], "heldout": base_score},
             "extended": {"effects": adopted, "values": current["values"], "sd": current["sd"], "heldout": current_score},
             "cause": "none" if explained else adopted[0] if adopted else "unexplained", "rounds": rounds,
-            "noise_cost": noise, "none_ratio": NONE_RATIO,
+            "noise_cost": noise, "none_ratio": NONE_RATIO, "starts": baseline_starts,
             "gain_pct": 100.0 * (1.0 - current_score["cost"] / base_score["cost"]),
             "position_gain_pct": 100.0 * (1.0 - current_score["position_rmse_m"] / base_score["position_rmse_m"])}
 
@@ -458,8 +458,9 @@ def discover_terms(problem: Problem, fit_parts, held_parts, d: dict, black_box: 
     named_fit = {"values": d["extended"]["values"], "sd": d["extended"]["sd"]}
     named_score = d["extended"]["heldout"]
     log(f"  discovery on top of [{', '.join(named_effects) or 'baseline'}]: {len(pool)} terms at {len(sites)} sites")
+    # with more than one start (``select``'s baseline_starts) each term is fitted from every scan value, as the named effects
     adopted, fit_, score, rounds = grow(problem, fit_parts, held_parts, pool, named_effects, named_fit, named_score,
-                                        MAX_TERMS, log, full_fits=DISCOVERY_FULL_FITS)
+                                        MAX_TERMS, log, full_fits=DISCOVERY_FULL_FITS, effect_starts=d.get("starts", 1) > 1)
     kept = adopted[len(named_effects):]
     by_site = {}
     for key in kept:
