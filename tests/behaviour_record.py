@@ -72,8 +72,10 @@ DIAGNOSES = {  # case name -> (generator command or None, sims diagnose argument
                    ["--data", "{dir}/test.csv"]),
     "st_lp_leakage": (["-m", "sims.diagnose.synth", "--seed", "11", "--effect", "internal_leakage", "--out", "{dir}"],
                       ["--data", "{dir}/test.csv"]),
+    # one start (--starts 1, the eha default before 2026-12-24 and 5.8x cheaper than its five): the record keeps its
+    # path; the five-start default is tested on the real runs (tests/test_eha.py)
     "eha_synth_leakage": (["-m", "sims.models.eha.synth", "--effect", "load_circuit_leakage", "--out", "{dir}/run.csv"],
-                           ["--model", "eha", "--data", "{dir}/run.csv"]),
+                           ["--model", "eha", "--data", "{dir}/run.csv", "--starts", "1"]),
 }
 
 

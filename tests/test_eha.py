@@ -148,7 +148,8 @@ def test_extended_beats_baseline_and_black_box(problem, cal, fit_run):
 @pytest.fixture(scope="module")
 def live_diagnoses(data_dir):
     """The two live diagnoses below, side by side in worker processes (tests/worker_pool.py: the same function
-    on the same files, so the same reports)."""
+    on the same files, so the same reports), from the eha setup's default five starts (435 and 587 s, 2026-12-24,
+    with another job beside them)."""
     runs = {"medium": ("eha_3_3", ("eha_1_4", "eha_5_2")), "heavy": ("eha_5_2", ("eha_3_3",))}
     jobs = [([str(data_dir / f"{fit}.csv")], "eha", [str(data_dir / f"{h}.csv") for h in held]) for fit, held in runs.values()]
     return dict(zip(runs, map_in_workers(functools.partial(diagnose, max_effects=1), jobs)))
@@ -156,8 +157,8 @@ def live_diagnoses(data_dir):
 
 def test_live_diagnosis_medium_run_names_load_leakage(live_diagnoses):
     """Live, the whole workflow on the lighter side: calibrated on eha_3_3, held out eha_1_4 and eha_5_2: verdict
-    load_circuit_leakage (the pressure decay at hold), held-out cost J gain >= 15 % (19.1 % measured). With the
-    heavy-run diagnosis below this is the README's 'the cause differs by load'."""
+    load_circuit_leakage (the pressure decay at hold), held-out cost J gain >= 15 % (19.6 % measured from the default
+    five starts, 19.1 % from one). With the heavy-run diagnosis below this is the README's 'the cause differs by load'."""
     r = live_diagnoses["medium"]
     assert r["cause"] == "load_circuit_leakage"
     assert r["gain_pct"] >= 15.0
@@ -166,11 +167,12 @@ def test_live_diagnosis_medium_run_names_load_leakage(live_diagnoses):
 
 def test_live_diagnosis_heavy_run_names_load_gas(live_diagnoses):
     """Live, the whole workflow: calibrated on eha_5_2, held out eha_3_3: verdict load_circuit_air, the extended
-    model's held-out position RMSE under the black box's and its baseline's (measured 0.296 vs 0.567 / 0.333 mm)."""
+    model's held-out position RMSE under the black box's and its baseline's (measured 2026-12-24 from the default five
+    starts: 0.300 vs 0.567 / 0.358 mm, held-out J gain 61.5 %; from one start 0.296 vs 0.567 / 0.333 mm)."""
     r = live_diagnoses["heavy"]
     assert r["cause"] == "load_circuit_air"
     ext = r["extended"]["heldout"]["position_rmse_m"]
-    assert ext <= 0.296e-3 * MARGIN
+    assert ext <= 0.300e-3 * MARGIN
     assert ext < r["black_box"]["heldout_position_rmse_m"] and r["beats_black_box"]
     assert r["position_gain_pct"] >= 9.0
     assert r["extended"]["heldout"]["pressure_rmse_pa"] < 6e5
@@ -178,12 +180,15 @@ def test_live_diagnosis_heavy_run_names_load_gas(live_diagnoses):
 
 def test_cli_single_file_time_split(data_dir, tmp_path):
     """``sims diagnose --model eha --data eha_3_3.csv``: fitted on the first move, held out the second; the
-    physical model beats the black box there (measured 0.220 vs 0.231 mm) and the files are written."""
+    physical model beats the black box there (measured 0.220 vs 0.231 mm) and the files are written. From one start
+    (``--starts 1``, 52 s): with the default five (301 s, 2026-12-24) the verdict and the held-out RMSE were the
+    same (0.22009 mm both)."""
     out = tmp_path / "diag"
     p = subprocess.run([sys.executable, "-m", "sims.cli", "diagnose", "--model", "eha", "--data", str(data_dir / "eha_3_3.csv"),
-                        "--json", "--out", str(out)], capture_output=True, text=True)
+                        "--json", "--out", str(out), "--starts", "1"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     r = json.loads(p.stdout)
+    assert r["starts"] == 1
     assert "split in time" in r["split"]
     # one schema for every model: the same key structure as the recorded st_lp diagnosis
     from pathlib import Path
@@ -221,7 +226,9 @@ SYNTHETIC_EFFECTS = ("position_friction", "load_circuit_leakage", "spool_deadban
 def synthetic_diagnoses(tmp_path_factory):
     """Synthetic runs from the model itself (synth.py: baseline away from the defaults, the bench's sensor offset,
     noise and quantisation), calibrated at one load level (6 kN / 2 kN) and held out at another (9.5 kN / 5 kN),
-    one pair per hidden effect, diagnosed side by side in worker processes. Needs no shared data."""
+    one pair per hidden effect, diagnosed side by side in worker processes. Needs no shared data. From one start
+    (``starts=1``): five, the default, cost about 5.8x and these runs come from the model itself; the default is
+    tested on the real runs (``live_diagnoses``)."""
     from sims.models.eha import synth
     tmp = tmp_path_factory.mktemp("eha_synthetic")
     jobs = []
@@ -230,7 +237,7 @@ def synthetic_diagnoses(tmp_path_factory):
         synth.make_run(fit_file, effect, 6000.0, 2000.0, seed=1)
         synth.make_run(held_file, effect, 9500.0, 5000.0, seed=2)
         jobs.append(([str(fit_file)], "eha", [str(held_file)]))
-    return dict(zip(SYNTHETIC_EFFECTS, map_in_workers(functools.partial(diagnose, max_effects=1), jobs)))
+    return dict(zip(SYNTHETIC_EFFECTS, map_in_workers(functools.partial(diagnose, max_effects=1, starts=1), jobs)))
 
 
 @pytest.mark.parametrize("effect", ["none", "load_circuit_leakage", "load_circuit_air", "spool_deadband"])
@@ -346,7 +353,7 @@ def test_rod_friction_has_no_numerical_knob(case):
 
 
 def test_multistart_baseline_fit_is_free_of_the_tolerance(data_dir):
-    """The light run's baseline fitted from BASELINE_STARTS starts lands on the same minimum at rtol 5e-6 and 10x
+    """The light run's baseline fitted from the setup's fit_starts lands on the same minimum at rtol 5e-6 and 10x
     tighter.
 
     Measured 2026-12-24: from the table's defaults alone (the pipeline's one start) the least-squares fit stops at
@@ -355,7 +362,7 @@ def test_multistart_baseline_fit_is_free_of_the_tolerance(data_dir):
     the integration, chooses. From 5 starts both reach 8.163. The expectation is the agreement of the two
     tolerances (a result may not depend on a numerical knob) and a cost below the one start's stall."""
     parts = C.whole_runs(["eha_1_4"])
-    fits = [FS.fit(C.load_problem(data_dir, ["eha_1_4"], rtol), parts, [], starts=FS.BASELINE_STARTS) for rtol in (None, 5e-7)]
+    fits = [FS.fit(C.load_problem(data_dir, ["eha_1_4"], rtol), parts, [], starts=get_model("eha").diagnosis.fit_starts) for rtol in (None, 5e-7)]
     default, tight = fits
     assert tight["cost"] == pytest.approx(default["cost"], rel=1e-3)
     assert default["cost"] < 8.2  # the one start's stall at rtol 5e-6: 8.277

@@ -556,6 +556,9 @@ def test_diagnose_other_inputs(tmp_path, capsys):
         (["--data", str(good), "--model", "st_pl"], "unknown model"),
         (["--model", "eha", "--data", str(tmp_path / "mm.csv")], "position in mm"),
         (["--model", "eha", "--data", str(tmp_path / "ms.csv")], "time in ms"),
+        (["--data", str(good), "--starts", "3"], "chooses its own starts"),
+        (["--model", "eha", "--data", str(tmp_path / "mm.csv"), "--starts", "0"], "--starts"),
+        (["--model", "eha", "--data", str(tmp_path / "mm.csv"), "--starts", "five"], "--starts"),
     ]
     t = np.arange(4000) * 5e-4
     ref = 0.02 + 0.01 * np.clip(t - 1.0, 0, 0.5)

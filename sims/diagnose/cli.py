@@ -27,6 +27,10 @@ def add_parser(subparsers) -> None:
     p.add_argument("--dt", type=float, default=None, help="a fixed integration step [s] (default: error control)")
     p.add_argument("--discover", action=argparse.BooleanOptionalAction, default=None,
                    help="fit sparse correction terms at the model's declared sites (default: after an 'unexplained' verdict)")
+    p.add_argument("--starts", type=int, default=None, metavar="N",
+                   help="forward-selection models (eha): fit the baseline from N starts and, above 1, each effect and term "
+                        "from every scan value, the lowest cost kept (default: the model's, 5 for eha; 1 is about 5x "
+                        "faster and may stop on the least-squares solver's path, docs/models/eha.md)")
     p.set_defaults(func=cmd_diagnose)
 
 
@@ -41,9 +45,16 @@ def cmd_diagnose(args) -> int:
         if not parent.exists():
             raise InputError(f"--out: folder {parent} does not exist")
         check_out_dir(args.out)  # a file, or an unwritable place, is refused before the fit, not after it
-    spec, _setup, strategy = resolve(args.model, args.data)
+    spec, setup, strategy = resolve(args.model, args.data)
     log = (lambda msg: print(msg, file=sys.stderr)) if not args.json else None
     options = {} if args.discover is None else {"discover": args.discover}
+    if args.starts is not None:
+        if setup.strategy != "forward_selection":
+            raise InputError(f"--starts: the {spec.name} diagnosis ({setup.strategy}) chooses its own starts; "
+                             "--starts is for forward-selection models (eha)")
+        if not 1 <= args.starts <= 64:
+            raise InputError(f"--starts: must be in 1 ... 64, got {args.starts}")
+        options["starts"] = args.starts
     result = diagnose(args.data, model=spec.name, holdout=args.holdout or [], dt_s=args.dt,
                       keep_traces=args.out is not None, log=log, **options)
     if args.out is not None:

@@ -48,7 +48,6 @@ SCAN_FULL_FITS = 8        # named candidates fully fitted per round (the best by
 DISCOVERY_FULL_FITS = 16  # discovery terms fully fitted per round: every term of a library up to this size
 RESTART_GAIN = 1e-3       # a fit is restarted from its result until a restart lowers its cost by less than this fraction
 MAX_RESTARTS = 3          # at most this many restarts (each at most max_nfev evaluations)
-BASELINE_STARTS = 5       # eha_calibration's default --starts (tests/test_eha.py); sims diagnose fits from one
 
 
 def whole_runs(names, warmup_s: float) -> list[Part]:
@@ -224,10 +223,10 @@ def fit(problem: Problem, parts: list[Part], effects: list[str], start: dict | N
         starts: int = 1, other_starts: tuple = ()) -> dict:
     """Least-squares fit of the baseline (+ effects) on ``parts``; the Jacobian is one batched kernel call.
 
-    ``starts`` > 1 (``eha_calibration``'s default, ``--starts 5``): also from starts - 1 more points of a
-    Halton design over the middle half of each knob's range (deterministic), each fit restarted from its own
-    result until a restart gains less than RESTART_GAIN, keeping the lowest cost. ``sims diagnose`` fits from
-    one start (``select``'s ``baseline_starts`` = 1); docs/models/eha.md measures the difference.
+    ``starts`` > 1 (the eha setup's ``fit_starts`` and ``eha_calibration``'s default, 5): also from starts - 1
+    more points of a Halton design over the middle half of each knob's range (deterministic), each fit restarted
+    from its own result until a restart gains less than RESTART_GAIN, keeping the lowest cost (docs/models/eha.md
+    measures one start against five; ``sims diagnose --starts 1`` is the one start).
     ``other_starts``: more start points (parameter dicts, as ``start``), each descended the same way."""
     knobs = _knobs(problem, effects)
     lo = np.array([k[4] for k in knobs])
@@ -539,10 +538,15 @@ def check_named(problem: Problem, fit_parts, held_parts, d: dict, black_box: dic
 
 
 def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], mode: str, dt_s: float | None = None,
-        keep_traces: bool = True, log=None, max_effects: int = 3, discover: bool | None = None) -> dict:
+        keep_traces: bool = True, log=None, max_effects: int = 3, discover: bool | None = None,
+        starts: int | None = None) -> dict:
     """The whole strategy on measured runs (read and split by the pipeline); returns a JSON-able dict (plus
     ``_traces`` for the plots). ``dt_s``: a fixed step instead of error control (``Problem``); the traces are
-    always kept (the figure needs them)."""
+    always kept (the figure needs them). ``starts``: the fit's starts (``select``'s baseline_starts; default the
+    setup's ``fit_starts``)."""
+    starts = setup.fit_starts if starts is None else starts
+    if not (isinstance(starts, int) and 1 <= starts <= 64):
+        raise InputError(f"--starts: must be an integer in 1 ... 64, got {starts!r}")
     if discover and not setup.discovery_sites:
         raise InputError(f"--discover: the {spec.name} diagnosis declares no discovery sites")
     t_start = time.perf_counter()
@@ -554,7 +558,7 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
     fit_windows = [p.mask(by_name[p.key].time_s) for p in fit_parts]
     controller = setup.estimate([by_name[p.key] for p in fit_parts], fit_windows) if setup.estimate else {}
     problem = Problem(spec, runs, controller, windows, dt_s)
-    log(f"sims diagnose --model {spec.name}: {mode}")
+    log(f"sims diagnose --model {spec.name}: {mode}; every fit from {starts} start{'s' if starts > 1 else ''}")
 
     bb = fit_black_box_parts(by_name, fit_parts)
     bb_held = {p.label(): black_box_rmse(by_name, p, bb) for p in held_parts}
@@ -563,7 +567,7 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
     log(f"  black box: T = {bb['time_constant_s'] * 1e3:.1f} ms, dead time {bb['delay_s'] * 1e3:.1f} ms; held-out position RMSE "
         f"{bb['heldout_position_rmse_m'] * 1e3:.3f} mm")
 
-    d = select(problem, fit_parts, held_parts, max_effects, log=log)
+    d = select(problem, fit_parts, held_parts, max_effects, log=log, baseline_starts=starts)
     d, found = check_named(problem, fit_parts, held_parts, d, bb, discover, log)
     if found is None and (discover or (discover is None and d["cause"] in setup.discover_after)) and setup.discovery_sites:
         found = discover_terms(problem, fit_parts, held_parts, d, bb, log=log)
@@ -644,6 +648,7 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         "position_vs_black_box_pct": 100.0 * (pos_e / bb["heldout_position_rmse_m"] - 1.0),
         "baseline_position_vs_black_box_pct": 100.0 * (pos_b / bb["heldout_position_rmse_m"] - 1.0),
         **({"discovery": {k: v for k, v in found.items() if not k.startswith("_")}} if found else {}),
+        "starts": starts,
         "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": problem.n_sim, "dt_s": dt_s,
                    "solver": (f"fixed step {dt_s * 1e3:g} ms" if dt_s is not None else
                               f"error control rtol {problem.solver.rtol:g}, atol {problem.solver.atol:g}")},
@@ -671,7 +676,9 @@ def text(result: dict) -> str:
     b, e, bb = result["baseline"], result["extended"], result["black_box"]
     mm = 1e3
     L = [f"sims diagnose: model {result['model']}, data {', '.join(result['data'])}", f"  {result['split']}",
-         f"  fitted: {', '.join(result['fit_parts'])}; held out: {', '.join(result['heldout_parts'])}"]
+         f"  fitted: {', '.join(result['fit_parts'])}; held out: {', '.join(result['heldout_parts'])}",
+         f"  every fit from {result['starts']} start{'s' if result['starts'] > 1 else ''}"
+         + (" (the baseline's defaults and a Halton design; each effect from every scan value)" if result["starts"] > 1 else "")]
     L.append(f"0. the bar: black box (lag {bb['time_constant_s'] * 1e3:.1f} ms + dead time {bb['delay_s'] * 1e3:.1f} ms), "
              f"held-out position RMSE {bb['heldout_position_rmse_m'] * mm:.3f} mm (no pressures)")
     ctl = result["controller"]

@@ -48,6 +48,8 @@ class DiagnosisSetup:
     discovery_sites: dict = field(default_factory=dict)  # site -> what sims.diagnose.discover may correct there
     stick_slip: tuple = ()        # candidates that make a part stick-slip: judged again on the slow cost after
                                   # `unexplained` (bic_scan's stick-slip pass; the phase of a slip is not comparable)
+    fit_starts: int = 1           # forward_selection: the baseline fitted from this many starts and, above 1, each effect and
+                                  # term from every scan value (sims diagnose --starts overrides; forward_selection.fit)
     discover_after: tuple = ("unexplained",)  # verdicts after which discovery runs by default (--discover: always).
                                   # With "none" too, a kept term makes the verdict `unexplained`: an effect the
                                   # calibration absorbed (white residuals) that a correction term still fits better

@@ -62,10 +62,10 @@ def main(argv=None) -> int:
                     help="then each named verdict checked against discovery on the baseline, as sims diagnose does, and "
                          "discovery on top of each fit (correction terms)")
     ap.add_argument("--rtol", type=float, default=None, help="rtol = atol of the integration (default: the model's, 5e-6)")
-    ap.add_argument("--starts", type=int, default=fs.BASELINE_STARTS,
+    ap.add_argument("--starts", type=int, default=spec().diagnosis.fit_starts,
                     help="the baseline fitted from this many starts (the defaults, then a Halton design) and, above 1, each "
                          "effect from every scan value, each start restarted until it gains < 0.1 %%, the lowest cost kept "
-                         "(default %(default)s; 1: the one start of sims diagnose; docs/models/eha.md)")
+                         "(default %(default)s, as sims diagnose --model eha; 1: one start; docs/models/eha.md)")
     ap.set_defaults(func=calibrate)
     from ..cli import run_cli  # bad input: one line naming the file or argument, exit 2 (as sims and fmea)
     return run_cli(ap, argv)

@@ -209,4 +209,8 @@ SETUP = DiagnosisSetup(
     segments=segments,
     synthesise=synthesise,
     discovery_sites=DISCOVERY_SITES,
+    # Five starts, as eha_calibration: from one start the result on the shared runs was the least-squares solver's
+    # path (eha_1_4's held-out gain 26.9 % at rtol 5e-6 and 22.2 % at 5e-7, the fitted cost the same to 1e-5;
+    # docs/models/eha.md). eha_calibration's default --starts too.
+    fit_starts=5,
 )
