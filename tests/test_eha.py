@@ -80,6 +80,33 @@ def test_registered_and_faults_act(problem):
     assert rms[2] > rms[0] * 1.05
 
 
+def test_position_span_error_acts_inside_the_loop():
+    """A span error e of the position count (``sensor_span_error``, candidate ``decalibration@position_span``) is
+    read by the controller, so at a hold the loop brings the *reading* to the reference and the rod itself stops
+    at reading / (1 + e). Hand calculation for synth.py's 37.5 mm hold and e = +3 %: the rod stands
+    37.5 e / (1 + e) = 1.092 mm short of where it stands without the error, while the reading is the same (both
+    within the loop's load-dependent steady error, the same in both runs). Needs no shared data."""
+    from sims.core.solver import Solver
+    from sims.models.eha import synth
+    from sims.models.eha.data import reference_profile
+    spec = get_model("eha")
+    t, ref = synth.reference()
+    keep = t <= 10.5
+    prof = reference_profile("span", t[keep], ref[keep])
+    e = 0.03
+    base = {**synth.TRUTH_BASELINE, "load_extend_force_n": 6000.0, "load_retract_force_n": 2000.0}
+    P = spec.table.build(2, {**base, "sensor_span_error": np.array([0.0, e])})
+    _m, status, _c, tr, _st = run_kernel("eha", P, prof, Solver(rtol=1e-7, atol=1e-7), metric_settings(prof, model="eha"),
+                                         (0, 1), 1e-3, 4)
+    assert (status == 0).all()
+    at_hold = int(round(10.4 / 1e-3))                                   # end of the 4 s hold at 37.5 mm
+    true_y = tr[:, spec.output_names.index("position_m"), at_hold]
+    reading = tr[:, spec.output_names.index("lvdt_position_m"), at_hold]
+    assert true_y[0] - true_y[1] == pytest.approx(0.0375 * e / (1 + e), abs=0.02e-3)
+    assert reading[1] == pytest.approx(reading[0], abs=0.02e-3)
+    assert reading[1] == pytest.approx((1 + e) * true_y[1], rel=1e-12)  # the reading's own law
+
+
 def test_reader_offsets_and_controller(problem):
     for name, run in problem.runs.items():
         assert 4.0e5 < run.accumulator_pa < 6.0e5, name           # about 4.9 bar at the unloaded start
@@ -246,7 +273,7 @@ def test_synthetic_hidden_effect_is_found(effect, synthetic_diagnoses):
     against discovery on the baseline (the guard: a named effect that explains the data is preferred to a
     discovered term that explains it no better)."""
     r = synthetic_diagnoses[effect]
-    assert r["cause"] == effect
+    assert r["candidate"] == effect and r["cause"] == effect.split("@")[0]
     if effect != "none":
         assert r["gain_pct"] >= 50.0      # measured 92 / 70 / 99 %
         assert r["named_check"]["effects"] == [effect] and not r["named_check"]["overruled"]

@@ -38,7 +38,7 @@ from scipy.signal import lfilter
 
 from ..parameters import InputError
 from ..simulate import make_solver, metric_settings, run_kernel
-from .setup import Part
+from .setup import Part, vocabulary_effect
 
 FIT_SAMPLE_S = 0.01       # the fit's residuals every 10 ms
 SCORE_SAMPLE_S = 1e-3     # held-out scores every 1 ms (the bench's sample rate)
@@ -626,10 +626,13 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         "heldout_parts": d["heldout_parts"],
         "controller": controller or "parameter table defaults (no motor_cmd in the fitted part)",
         "black_box": bb,
-        "cause": d["cause"],
-        # the common schema of every model (sims.diagnose.report.SCHEMA): the first round's candidates
+        # the common schema of every model (sims.diagnose.report.SCHEMA): cause is the vocabulary word, candidate
+        # the setup's candidate (effect@site) and site where it acts, in words; the first round's candidates
         # on top of the baseline, and the baseline and extended model with heldout_rmse and params
-        "ranking": [_schema_entry(r) for r in (d["rounds"][0]["ranking"] if d["rounds"] else [])],
+        "cause": vocabulary_effect(d["cause"]),
+        "candidate": d["cause"],
+        "site": setup.sites.get(d["cause"]),
+        "ranking": [_schema_entry(r, setup.sites) for r in (d["rounds"][0]["ranking"] if d["rounds"] else [])],
         "baseline": _schema_model(d["baseline"], None, by_segment.get("baseline", {})),
         "extended": _schema_model(d["extended"], " + ".join(d["extended"]["effects"]) or None,
                                   by_segment.get("extended", {})),
@@ -656,11 +659,13 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
     }
 
 
-def _schema_entry(candidate: dict) -> dict:
-    """A ranking entry in the common schema: heldout_rmse is the held-out position RMSE [m], params_sd the sds."""
+def _schema_entry(candidate: dict, sites: dict) -> dict:
+    """A ranking entry in the common schema: effect the vocabulary word, candidate the setup's name (effect@site),
+    site where it acts; heldout_rmse is the held-out position RMSE [m], params_sd the sds."""
     out = {k: v for k, v in candidate.items() if k != "sd"}
-    return {"effect": out.pop("effect"), "heldout_rmse": candidate["heldout_position_rmse_m"],
-            "params": out.pop("params"), "params_sd": candidate["sd"], **out}
+    name = out.pop("effect")
+    return {"effect": vocabulary_effect(name), "candidate": name, "site": sites.get(name),
+            "heldout_rmse": candidate["heldout_position_rmse_m"], "params": out.pop("params"), "params_sd": candidate["sd"], **out}
 
 
 def _schema_model(model: dict, effect: str | None, by_segment: dict) -> dict:
@@ -675,9 +680,11 @@ def _schema_model(model: dict, effect: str | None, by_segment: dict) -> dict:
 def text(result: dict) -> str:
     b, e, bb = result["baseline"], result["extended"], result["black_box"]
     mm = 1e3
-    L = [f"sims diagnose: model {result['model']}, data {', '.join(result['data'])}", f"  {result['split']}",
-         f"  fitted: {', '.join(result['fit_parts'])}; held out: {', '.join(result['heldout_parts'])}",
-         f"  every fit from {result['starts']} start{'s' if result['starts'] > 1 else ''}"
+    windows = [p for p in result["fit_parts"] + result["heldout_parts"] if p.endswith((") s", " s to the end"))]
+    L = [f"sims diagnose: model {result['model']}, data {', '.join(result['data'])}", f"  {result['split']}"]
+    if windows:  # the time windows of a split file (whole files are named by the split line already)
+        L.append(f"  fitted: {', '.join(result['fit_parts'])}; held out: {', '.join(result['heldout_parts'])}")
+    L += [f"  every fit from {result['starts']} start{'s' if result['starts'] > 1 else ''}"
          + (" (the baseline's defaults and a Halton design; each effect from every scan value)" if result["starts"] > 1 else "")]
     L.append(f"0. the bar: black box (lag {bb['time_constant_s'] * 1e3:.1f} ms + dead time {bb['delay_s'] * 1e3:.1f} ms), "
              f"held-out position RMSE {bb['heldout_position_rmse_m'] * mm:.3f} mm (no pressures)")
@@ -703,7 +710,7 @@ def text(result: dict) -> str:
         L.append(f"   on top of [{', '.join(rnd['on_top_of']) or 'baseline'}]:")
         for r in rnd["ranking"]:
             ps = ", ".join(f"{k} = {v:.3g}" for k, v in r["params"].items())
-            L.append(f"     {r['effect']:21s} J {r['heldout_cost']:8.2f} ({r['gain_pct']:+6.1f} %)  position "
+            L.append(f"     {r['effect']:27s} J {r['heldout_cost']:8.2f} ({r['gain_pct']:+6.1f} %)  position "
                      f"{r['heldout_position_rmse_m'] * mm:.3f} mm ({r['position_gain_pct']:+5.1f} %)  pressures "
                      f"{r['heldout_pressure_rmse_pa'] / 1e5:5.2f} bar  {ps}{'' if r['fitted'] else '  [scan only]'}")
     check = result.get("named_check")
@@ -712,7 +719,8 @@ def text(result: dict) -> str:
                  f"({100 * check['excess_removed']:.0f} % of the cost above the noise removed), discovered "
                  f"[{'; '.join(check['discovered_on_baseline']) or 'no term'}] J {check['discovered_on_baseline_heldout_cost']:.2f}: "
                  + ("the named effect is overruled" if check["overruled"] else "the named effect stands"))
-    L.append(f"   verdict: {result['cause']} - {result['cause_meaning']}")
+    L.append(f"   verdict: {result['cause']}" + (f" at the {result['site']}" if result.get("site") else "")
+             + f" - {result['cause_meaning']}")
     if len(e["effects"]) > 1:
         L.append(f"   further adopted: {', '.join(e['effects'][1:])}")
     he = e["heldout"]

@@ -21,8 +21,9 @@ _MODEL = {"effect": (str, type(None)),      # the effect(s) this parameter set i
           "params": dict,                   # fitted parameter values (table names, SI units)
           "params_sd": dict,                # their standard deviations (may be empty for a scan-only entry)
           "heldout": dict}                  # the strategy's held-out figures (per channel / per part)
-SCHEMA = {"model": str, "data": list, "cause": str, "gain_pct": float,
-          "ranking": [{"effect": str, "heldout_rmse": float, "params": dict, "params_sd": dict}],
+SCHEMA = {"model": str, "data": list, "cause": str, "candidate": str, "site": (str, type(None)), "gain_pct": float,
+          "ranking": [{"effect": str, "candidate": str, "site": (str, type(None)), "heldout_rmse": float, "params": dict,
+                       "params_sd": dict}],
           "baseline": _MODEL, "extended": _MODEL}
 
 

@@ -71,7 +71,9 @@ class Part:
 
     def label(self) -> str:
         whole = self.t0_s <= self.warmup_s and not np.isfinite(self.t1_s)
-        return self.key if whole else f"{self.key} [{self.t0_s:.1f}, {min(self.t1_s, 999):.1f}) s"
+        if whole:
+            return self.key
+        return f"{self.key} [{self.t0_s:.1f}, {self.t1_s:.1f}) s" if np.isfinite(self.t1_s) else f"{self.key} from {self.t0_s:.1f} s to the end"
 
     def mask(self, time_s: np.ndarray) -> np.ndarray:
         return (time_s >= self.t0_s) & (time_s < self.t1_s)

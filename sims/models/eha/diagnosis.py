@@ -48,6 +48,7 @@ CANDIDATES = {
     "internal_leakage": {"piston_leakage_m3_s_pa": (1e-12, 0.0, 5e-11, (3e-13, 2e-12, 1e-11))},
     "transport_delay": {"command_delay_s": (0.01, 0.0, 0.3, (0.01, 0.04, 0.1))},
     "decalibration": {"sensor_offset_m": (1e-4, -2e-3, 2e-3, (-5e-4, -1e-4, 1e-4, 5e-4))},
+    "decalibration@position_span": {"sensor_span_error": (0.005, -0.1, 0.1, (-0.03, -0.01, 0.01, 0.03))},
     "load_circuit_air": {"load_gas_volume_m3": (5e-7, 0.0, 2e-5, (5e-7, 2e-6, 5e-6))},
     "load_circuit_leakage": {"load_leakage_flow_gain": (2e-11, 0.0, 1e-8, (5e-11, 2e-10, 1e-9))},
 }
@@ -58,12 +59,31 @@ WHAT = {
     "internal_leakage": "leakage across the piston seal",
     "transport_delay": "dead time between the reference and the controller",
     "decalibration": "position sensor zero offset",
+    "decalibration@position_span": "position sensor span error (the reading is (1 + e) times the position; the loop "
+                                   "holds the reading, so the rod stops short or overshoots in proportion to the move)",
     "load_circuit_air": "free gas in the loading circuit: the load builds only once the gas is compressed "
                         "(added effect; signature: a soft start, then a stall while the load pressure builds, at each move)",
     "load_circuit_leakage": "leakage of the loading circuit's trapped chamber "
                             "(added effect; signature: the load pressure decays at a hold, the position does not move)",
 }
 ADDED_EFFECTS = ("load_circuit_air", "load_circuit_leakage")
+# Where each candidate acts (the verdict names the site with the effect; a candidate "effect@site" is the
+# vocabulary effect at another site, as in st_lp). The pressure sensors have no span candidate: each run's load
+# level is estimated from the measured ramp pressures (data.run_conditions), so a span error e scales the
+# estimated load by about (1 + e) and the simulated pressures follow it; what is left is e times the pressure
+# at rest (about 4.9 bar: 0.15 bar at 3 %, against 1-2 bar of sensor noise). Measured on synth.py's pair with both
+# pressure columns scaled by 1.10: the baseline's held-out J is 3.42 against 3.18 without (noise 2.02 and 1.67),
+# verdict none (docs/models/eha.md). The position span is declared but, for the same reason, not identifiable on
+# this bench's test: the loop holds the reading, so only the rod's true travel changes, which no channel logs.
+# Their zeros are set per run by the reader from the rest before the first move. No sensor lag: the position is a
+# count read by the controller every cycle, the pressures are logged unfiltered (SOURCE.md).
+SITES = {
+    "coulomb_friction": "rod seals", "stiction": "rod seals",
+    "spool_deadband": "motor and pump (command path)", "internal_leakage": "piston seal",
+    "transport_delay": "reference to controller (command path)",
+    "decalibration": "position sensor (zero)", "decalibration@position_span": "position sensor (span)",
+    "load_circuit_air": "loading circuit", "load_circuit_leakage": "loading circuit's trapped chamber",
+}
 
 # Where --discover may write a correction term (sims.diagnose.forward_selection.discover): the rod force balance
 # and the chambers' continuity, through the parameter table's discovery-extension rows (0 in the physical
@@ -208,6 +228,7 @@ SETUP = DiagnosisSetup(
     conditions=conditions,
     segments=segments,
     synthesise=synthesise,
+    sites=SITES,
     discovery_sites=DISCOVERY_SITES,
     # Five starts, as eha_calibration: from one start the result on the shared runs was the least-squares solver's
     # path (eha_1_4's held-out gain 26.9 % at rtol 5e-6 and 22.2 % at 5e-7, the fitted cost the same to 1e-5;
