@@ -410,7 +410,7 @@ def grow(problem: Problem, fit_parts, held_parts, pool: list[str], adopted: list
                             **({"numerics_failed": True} if sc["failed"] or not np.isfinite(sc["cost"]) else {})})
         ranking.sort(key=lambda r: (not r["fitted"], r.get("numerics_failed", False), r["heldout_cost"]))
         for r in ranking:
-            log(f"    + {r['effect']:<21s} held-out J {r['heldout_cost']:8.2f} ({r['gain_pct']:+.1f} %), position "
+            log(f"    + {r['effect']:<28s} held-out J {r['heldout_cost']:8.2f} ({r['gain_pct']:+.1f} %), position "
                 f"{r['heldout_position_rmse_m'] * 1e3:.3f} mm ({r['position_gain_pct']:+.1f} %)" + ("" if r["fitted"] else "  [scan only]")
                 + ("  [numerics failed on a held-out part]" if r.get("numerics_failed") else ""))
         best = ranking[0]

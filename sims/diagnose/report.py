@@ -84,7 +84,8 @@ def write(result: dict, out: Path, strategy) -> list[Path]:
         written.append(png)
     page = (f"<!doctype html><meta charset='utf-8'><title>sims diagnose - {html.escape(result['model'])}</title>"
             "<style>body{font-family:sans-serif;max-width:1400px;margin:2em auto}pre{font-size:12px;white-space:pre-wrap}</style>"
-            f"<h1>sims diagnose --model {html.escape(result['model'])}: verdict <code>{html.escape(result['cause'])}</code></h1>"
+            f"<h1>sims diagnose --model {html.escape(result['model'])}: verdict <code>{html.escape(result['cause'])}</code>"
+            + (f" at the {html.escape(result['site'])}" if result.get("site") else "") + "</h1>"
             f"<p>{strategy.headline(result)}</p>"
             + ("<img src='diagnosis.png' style='width:100%'>" if png.exists() else "")
             + f"<pre>{html.escape(strategy.text(result))}</pre><p>"
