@@ -405,6 +405,8 @@ def grow(problem: Problem, fit_parts, held_parts, pool: list[str], adopted: list
                             "position_gain_pct": 100.0 * (1.0 - sc["position_rmse_m"] / current_score["position_rmse_m"]),
                             "params": {k: vals[k] for k in problem.candidates[e]},
                             "sd": {k: f["sd"][k] for k in problem.candidates[e]} if f else {},
+                            # a parameter the fit left at the end of its range: the data did not bound it there
+                            "at_bound": [k for k in f["at_bound"] if k in problem.candidates[e]] if f else [],
                             "_fit": f, "_score": sc,
                             # a set that fails numerically on a held-out part is flagged, ranked last, never adopted
                             **({"numerics_failed": True} if sc["failed"] or not np.isfinite(sc["cost"]) else {})})
@@ -412,6 +414,7 @@ def grow(problem: Problem, fit_parts, held_parts, pool: list[str], adopted: list
         for r in ranking:
             log(f"    + {r['effect']:<28s} held-out J {r['heldout_cost']:8.2f} ({r['gain_pct']:+.1f} %), position "
                 f"{r['heldout_position_rmse_m'] * 1e3:.3f} mm ({r['position_gain_pct']:+.1f} %)" + ("" if r["fitted"] else "  [scan only]")
+                + (f"  [at the bound of its range: {', '.join(r['at_bound'])}]" if r["at_bound"] else "")
                 + ("  [numerics failed on a held-out part]" if r.get("numerics_failed") else ""))
         best = ranking[0]
         rounds.append({"on_top_of": list(adopted), "ranking": [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranking]})
@@ -712,7 +715,8 @@ def text(result: dict) -> str:
             ps = ", ".join(f"{k} = {v:.3g}" for k, v in r["params"].items())
             L.append(f"     {r['effect']:27s} J {r['heldout_cost']:8.2f} ({r['gain_pct']:+6.1f} %)  position "
                      f"{r['heldout_position_rmse_m'] * mm:.3f} mm ({r['position_gain_pct']:+5.1f} %)  pressures "
-                     f"{r['heldout_pressure_rmse_pa'] / 1e5:5.2f} bar  {ps}{'' if r['fitted'] else '  [scan only]'}")
+                     f"{r['heldout_pressure_rmse_pa'] / 1e5:5.2f} bar  {ps}{'' if r['fitted'] else '  [scan only]'}"
+                     + (f"  [at the bound of its range: {', '.join(r['at_bound'])}]" if r.get("at_bound") else ""))
     check = result.get("named_check")
     if check:
         L.append(f"   checked against discovery on the baseline: {' + '.join(check['effects'])} J {check['heldout_cost']:.2f} "
