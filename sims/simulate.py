@@ -36,11 +36,15 @@ def metric_settings(profile, overrides: dict | None = None, where: str = "metric
 
 
 def run_kernel(model_name: str, params: np.ndarray, profile, solver, settings: np.ndarray,
-               record: tuple = (), record_dt_s: float | None = None, block: int | None = None):
+               record: tuple = (), record_dt_s: float | None = None, block: int | None = None,
+               traces_out: np.ndarray | None = None):
     """Low-level call of a model's kernel (sims.core.tracking.run_kernel for the tracking models).
 
-    Returns (metrics (N_METRICS, n), status (n,), record_cols, traces, step statistics)."""
+    Returns (metrics (N_METRICS, n), status (n,), record_cols, traces, step statistics). ``traces_out`` (the
+    tracking models): an array to write the traces into when it has their shape (sims.core.tracking.run_kernel)."""
     spec = get_model(model_name)
+    if traces_out is not None:
+        return spec.run_kernel(spec, params, profile, solver, settings, record, record_dt_s, block, traces_out=traces_out)
     return spec.run_kernel(spec, params, profile, solver, settings, record, record_dt_s, block)
 
 

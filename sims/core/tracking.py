@@ -79,14 +79,17 @@ def as_solver(solver) -> Solver:
 
 
 def run_kernel(spec, params: np.ndarray, profile: Profile, solver, settings: np.ndarray,
-               record: tuple = (), record_dt_s: float | None = None, block: int | None = None):
+               record: tuple = (), record_dt_s: float | None = None, block: int | None = None,
+               traces_out: np.ndarray | None = None):
     """Call a tracking model's kernel (``block``: variants per block, default ``block_size(n)``).
 
     ``solver``: a sims.core.solver.Solver (or a float: a fixed step). Traces of the ``record``
     variants are sampled every ``record_dt_s`` (default: the fixed step, else 0.5 ms, the seed rig's
     2 kHz). Returns (metrics (N_METRICS, n), status (n,), record_cols, traces, stats) with stats a
     DataFrame-ready dict of per-variant arrays: accepted and rejected steps, the largest accepted
-    normalised error estimate, idle lane-attempts.
+    normalised error estimate, idle lane-attempts. ``traces_out``: an array of the traces' shape to write them
+    into (refilled with NaN first), for a caller that simulates the same shape many times: a fresh array of a
+    few hundred MB costs its page faults at every call (a diagnosis, sims.diagnose.fit).
     """
     solver = as_solver(solver)
     n = params.shape[1]
@@ -96,7 +99,12 @@ def run_kernel(spec, params: np.ndarray, profile: Profile, solver, settings: np.
     params = np.ascontiguousarray(params, dtype=np.float64)
     block = block or block_size(n)
     record_cols = np.array(sorted(set(int(r) for r in record)), dtype=np.int64)
-    traces = np.full((record_cols.size, len(spec.output_names), n_samples if record_cols.size else 1), np.nan)
+    shape = (record_cols.size, len(spec.output_names), n_samples if record_cols.size else 1)
+    if traces_out is not None and traces_out.shape == shape and traces_out.dtype == np.float64 and traces_out.flags.c_contiguous:
+        traces = traces_out
+        traces.fill(np.nan)  # a variant that fails leaves the rest of its trace unwritten: NaN, as in a fresh array
+    else:
+        traces = np.full(shape, np.nan)
     metrics_out = np.empty((len(spec.metrics), n))
     status = np.zeros(n, dtype=np.int64)
     stats = np.zeros((4, n))

@@ -155,7 +155,7 @@ def _rows(ev, tests, P: np.ndarray, part: str, cols: _Columns, theta_sets: list[
     corrections, the sensor feature columns of the first set (n_rows, n_cols: 0 for the other columns),
     the failed mask and the rows' channel labels."""
     n = P.shape[1]
-    sims = ev.simulate(P, part)
+    sims = ev.simulate(P, part, reuse=True)  # every row below is a new array: no view of the traces is kept
     R, F, labels = [], [], []
     failed = np.zeros(n, bool)
     for test, (y, bad) in zip(tests, sims):

@@ -35,6 +35,9 @@ class Knob:
     prior: bool          # a baseline parameter with a Gaussian prior (x ~ N(0, 1))
 
 
+TRACE_BUFFERS = 4  # traces arrays an Evaluator keeps for reuse (Evaluator.simulate(reuse=True))
+
+
 def _block(n: int) -> int:
     return 4 if n <= 2 else 8 if n <= 12 else 16 if n <= 24 else 32
 
@@ -53,6 +56,9 @@ class Evaluator:
         self.solver = Solver() if dt_s is None else Solver(fixed_dt_s=dt_s)
         self.out_index = {n: i for i, n in enumerate(self.spec.output_names)}
         self.n_sim = 0  # variant-simulations run (for the report)
+        # (test index, part, sets) -> a traces array, reused by the callers that keep no view of it (residuals(),
+        # discovery's rows); the last TRACE_BUFFERS shapes only (each is up to a few hundred MB)
+        self._trace_buffers = {}
 
     def params(self, knobs: list[Knob], X: np.ndarray, ties: dict) -> np.ndarray:
         """Parameter matrix (n_params, n_sets) for x rows X (n_sets, n_knobs)."""
@@ -67,10 +73,13 @@ class Evaluator:
         hi = np.array([p.max for p in self.spec.table.parameters])[:, None]
         return np.clip(P, lo, hi)
 
-    def simulate(self, P: np.ndarray, part: str) -> list:
-        """Per test: (model outputs at the data samples (n_sets, n_out, n_samples) or None, failed mask)."""
+    def simulate(self, P: np.ndarray, part: str, reuse: bool = False) -> list:
+        """Per test: (model outputs at the data samples (n_sets, n_out, n_samples) or None, failed mask).
+
+        ``reuse``: the traces are written into the previous call's array where the shape is the same (a fit
+        simulates one shape dozens of times); only for a caller that drops the outputs before the next call."""
         out = []
-        for test in self.tests:
+        for i_test, test in enumerate(self.tests):
             mask = test.fit_mask if part == "fit" else test.heldout_mask if part == "heldout" else np.ones_like(test.fit_mask)
             if not mask.any():
                 out.append((None, None))
@@ -83,7 +92,13 @@ class Evaluator:
                 prof = Profile(**{**prof.__dict__, "duration_s": end + 2 * sample_dt})
             n = P.shape[1]
             _m, status, _cols, tr, _st = run_kernel(self.model, np.ascontiguousarray(P), prof, self.solver,
-                                                    metric_settings(prof, model=self.model), tuple(range(n)), sample_dt, _block(n))
+                                                    metric_settings(prof, model=self.model), tuple(range(n)), sample_dt, _block(n),
+                                                    traces_out=self._trace_buffers.get((i_test, part, n)) if reuse else None)
+            if reuse:  # a fit alternates its cost (one set) and its Jacobian (one set per knob, plus one): one array each
+                self._trace_buffers.pop((i_test, part, n), None)
+                self._trace_buffers[(i_test, part, n)] = tr  # the most recent last
+                while len(self._trace_buffers) > TRACE_BUFFERS:
+                    self._trace_buffers.pop(next(iter(self._trace_buffers)))
             self.n_sim += n
             t_sim = np.arange(tr.shape[2]) * sample_dt
             n_need = int(np.flatnonzero(mask)[-1]) + 1
@@ -104,7 +119,7 @@ class Evaluator:
     def residuals(self, P: np.ndarray, part: str) -> np.ndarray:
         """Normalised residual rows (n_sets, n_rows) over the tests' samples of ``part``."""
         rows = []
-        sims = self.simulate(P, part)
+        sims = self.simulate(P, part, reuse=True)
         for test, (y, failed) in zip(self.tests, sims):
             if y is None:
                 continue
