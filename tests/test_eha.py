@@ -279,6 +279,34 @@ def test_synthetic_hidden_effect_is_found(effect, synthetic_diagnoses):
         assert r["named_check"]["effects"] == [effect] and not r["named_check"]["overruled"]
 
 
+def test_override_is_the_extended_model_at_the_fitted_run(synthetic_diagnoses, tmp_path):
+    """``--out`` writes override.yaml for eha too, and a campaign includes it: the extended model's fitted values
+    as they are, the controller gains estimated from motor_cmd, and the fitted run's conditions, checked against
+    the truth synth.py wrote (the run fitted at 6 kN against extension and 2 kN against retraction; the held-out
+    one at 9.5 and 5 kN), and not the pressure sensors' zeros (a recording property)."""
+    from sims.campaign.schema import parse_campaign
+    from sims.diagnose import forward_selection, report
+    from sims.models.eha import synth
+    r = synthetic_diagnoses["load_circuit_leakage"]
+    over = r["override"]
+    for name, value in r["extended"]["params"].items():
+        assert over[name] == value
+    assert r["extended"]["params"]["load_leakage_flow_gain"] > 0.0
+    assert over["load_extend_force_n"] == pytest.approx(6000.0, rel=0.05)   # the fitted run's truth, not the held-out's 9.5 kN
+    assert over["load_retract_force_n"] == pytest.approx(2000.0, rel=0.10)
+    assert over["controller_gain_cmd_m"] == pytest.approx(synth.TRUTH_BASELINE["controller_gain_cmd_m"], rel=0.05)
+    assert not any(k.startswith("sensor_") for k in over)
+    report.write({k: v for k, v in r.items() if k != "_traces"}, tmp_path / "diag", forward_selection)
+    text = (tmp_path / "diag" / "override.yaml").read_text()
+    assert "load_circuit_leakage" in text.splitlines()[1]                    # the note says which model it is
+    campaign = tmp_path / "c.yaml"
+    campaign.write_text("name: c\nmodel: eha\ninclude: diag/override.yaml\nprofile: {name: consecutive_ramps}\nsamples: 2\n"
+                        "criteria:\n  - {name: t, metric: tracking_error_max_m, op: '>', threshold: 8 % stroke, effect: lag, severity: 6}\n")
+    c = parse_campaign(campaign.read_text(), campaign)
+    assert c.parameters["load_leakage_flow_gain"] == pytest.approx(over["load_leakage_flow_gain"], rel=1e-12)
+    assert c.parameters["load_extend_force_n"] == pytest.approx(over["load_extend_force_n"], rel=1e-12)
+
+
 def test_load_estimate_takes_the_discovered_friction_out(tmp_path):
     """The reader's load level (data.run_conditions) on a synthetic run with friction growing along the stroke
     (synth.py's ``position_friction``, -6000 N sgn(v) y/stroke, generated at 6 kN extension / 2 kN retraction

@@ -575,6 +575,15 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
     if found is None and (discover or (discover is None and d["cause"] in setup.discover_after)) and setup.discovery_sites:
         found = discover_terms(problem, fit_parts, held_parts, d, bb, log=log)
     base_v, ext_v = d["baseline"]["values"], d["extended"]["values"]
+    # The override a campaign can include (``include: override.yaml``): the final model (the extended one, with the
+    # discovered terms the parameter table carries where any were kept) at the conditions of the first fitted run
+    # (its controller gains, accumulator pressure and load levels; not the pressure sensors' zeros, which are that
+    # run's recording and do not act on the rod)
+    final_v = found["_fit"]["values"] if found and found["extension"]["usable"] else ext_v
+    first_fit = by_name[fit_parts[0].key]
+    override = {**{k: float(v) for k, v in (controller or {}).items()},
+                **{k: float(v) for k, v in problem.conditions(first_fit, final_v).items() if not k.startswith("sensor_")},
+                **{k: float(v) for k, v in final_v.items()}}
 
     # 3. residuals per segment of the held-out part, before and after
     position = setup.channels["position_m"]
@@ -654,6 +663,10 @@ def run(spec, setup, runs: list, fit_parts: list[Part], held_parts: list[Part], 
         "position_vs_black_box_pct": 100.0 * (pos_e / bb["heldout_position_rmse_m"] - 1.0),
         "baseline_position_vs_black_box_pct": 100.0 * (pos_b / bb["heldout_position_rmse_m"] - 1.0),
         **({"discovery": {k: v for k, v in found.items() if not k.startswith("_")}} if found else {}),
+        "override": override,
+        "override_note": (f"the {'extended model with its discovered terms' if final_v is not ext_v else 'extended model'} "
+                          f"({' + '.join(d['extended']['effects']) or 'baseline'}) at the conditions of {first_fit.key} "
+                          "(controller, accumulator pressure, load levels)"),
         "starts": starts,
         "timing": {"seconds": time.perf_counter() - t_start, "variant_simulations": problem.n_sim, "dt_s": dt_s,
                    "solver": (f"fixed step {dt_s * 1e3:g} ms" if dt_s is not None else

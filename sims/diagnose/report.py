@@ -61,7 +61,9 @@ def to_json(result: dict) -> str:
 
 def override_yaml(result: dict) -> str:
     head = (f"# sims diagnose: {result['model']} calibrated on {', '.join(result['data'])}; cause {result['cause']}, "
-            f"held-out position RMSE gain {result['gain_pct']:.1f} %\n# include from a campaign: include: override.yaml\n")
+            f"held-out gain {result['gain_pct']:.1f} % (gain_pct in diagnosis.json)\n"
+            + (f"# {result['override_note']}\n" if result.get("override_note") else "")
+            + "# include from a campaign: include: override.yaml\n")
     return head + yaml.safe_dump({"parameters": {k: float(v) for k, v in result["override"].items()}}, sort_keys=False)
 
 
