@@ -81,7 +81,7 @@ def test_registered_and_faults_act(problem):
 
 
 def test_position_span_error_acts_inside_the_loop():
-    """A span error e of the position count (``sensor_span_error``, candidate ``decalibration@position_span``) is
+    """A span error e of the position count (``sensor_span_error_fraction``, candidate ``decalibration@position_span``) is
     read by the controller, so at a hold the loop brings the *reading* to the reference and the rod itself stops
     at reading / (1 + e). Hand calculation for synth.py's 37.5 mm hold and e = +3 %: the rod stands
     37.5 e / (1 + e) = 1.092 mm short of where it stands without the error, while the reading is the same (both
@@ -95,7 +95,7 @@ def test_position_span_error_acts_inside_the_loop():
     prof = reference_profile("span", t[keep], ref[keep])
     e = 0.03
     base = {**synth.TRUTH_BASELINE, "load_extend_force_n": 6000.0, "load_retract_force_n": 2000.0}
-    P = spec.table.build(2, {**base, "sensor_span_error": np.array([0.0, e])})
+    P = spec.table.build(2, {**base, "sensor_span_error_fraction": np.array([0.0, e])})
     _m, status, _c, tr, _st = run_kernel("eha", P, prof, Solver(rtol=1e-7, atol=1e-7), metric_settings(prof, model="eha"),
                                          (0, 1), 1e-3, 4)
     assert (status == 0).all()

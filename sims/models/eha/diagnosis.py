@@ -48,7 +48,7 @@ CANDIDATES = {
     "internal_leakage": {"piston_leakage_m3_s_pa": (1e-12, 0.0, 5e-11, (3e-13, 2e-12, 1e-11))},
     "transport_delay": {"command_delay_s": (0.01, 0.0, 0.3, (0.01, 0.04, 0.1))},
     "decalibration": {"sensor_offset_m": (1e-4, -2e-3, 2e-3, (-5e-4, -1e-4, 1e-4, 5e-4))},
-    "decalibration@position_span": {"sensor_span_error": (0.005, -0.1, 0.1, (-0.03, -0.01, 0.01, 0.03))},
+    "decalibration@position_span": {"sensor_span_error_fraction": (0.005, -0.1, 0.1, (-0.03, -0.01, 0.01, 0.03))},
     "load_circuit_air": {"load_gas_volume_m3": (5e-7, 0.0, 2e-5, (5e-7, 2e-6, 5e-6))},
     "load_circuit_leakage": {"load_leakage_flow_gain": (2e-11, 0.0, 1e-8, (5e-11, 2e-10, 1e-9))},
 }

@@ -97,7 +97,7 @@ def measured_position(blk, lane, stride, t, y):
     def p(i):
         return blk[i * stride + lane]
     s_dc = level_at(blk, lane, stride, t, FR.decalibration)
-    return y * (1.0 + p(IX.sensor_span_error)) + p(IX.sensor_offset_m) + s_dc * p(IX.decal_sensor_offset_m)
+    return y * (1.0 + p(IX.sensor_span_error_fraction)) + p(IX.sensor_offset_m) + s_dc * p(IX.decal_sensor_offset_m)
 
 
 @jit

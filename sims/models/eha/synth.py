@@ -47,7 +47,7 @@ EFFECTS = {"load_circuit_leakage": {"load_leakage_flow_gain": 3e-10},
            # a 3 % span error of the position count (the top of the candidate's scan). Not found, and cannot be: the
            # loop holds the reading, the load is estimated from the pressures, so no logged channel moves beyond
            # its noise (held-out J of the baseline 3.11 at 3 % and at 10 %, 3.18 without; docs/models/eha.md)
-           "decalibration@position_span": {"sensor_span_error": 0.03},
+           "decalibration@position_span": {"sensor_span_error_fraction": 0.03},
            "none": {},
            # outside the vocabulary (for --discover): friction growing along the stroke, 0 at the retracted
            # end and 3 kN at mid-stroke, written through the discovery-extension row of the same shape, so it
